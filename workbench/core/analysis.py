@@ -16,8 +16,9 @@ product frame); :mod:`workbench.io` loads it. Results serialise to the JSON of
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 
@@ -40,7 +41,14 @@ from workbench.core.checks import (
 )
 from workbench.core.collision import ArmVolumes, Clearance, CollisionWorld
 from workbench.core.kinematics import forward_many
-from workbench.core.posture import Solution, Target, solve_many, swivel_postures
+from workbench.core.posture import (
+    ORIENTATION_TOL_DEG,
+    POSITION_TOL_M,
+    Solution,
+    Target,
+    solve_many,
+    swivel_postures,
+)
 from workbench.core.primitives import PushPoint
 from workbench.core.scene import InteractionPoint, Layout, ManikinPlacement, default_manikins
 from workbench.core.transforms import MIRROR_X, rot_x, rotation_about
@@ -53,6 +61,9 @@ __all__ = [
     "HandResult",
     "Resolved",
     "analyze",
+    "cells_near",
+    "merge_results",
+    "stage_postures",
 ]
 
 RESULTS_FORMAT = "ergonomics-workbench-results"
@@ -279,7 +290,10 @@ def _hand_rotation(arm: Arm, grasp_shoulder: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------------------------------
 def _judge(point, manikin, side, arm, sol: Solution, target: Target, world, volumes,
-           settings: Settings) -> HandResult:
+           settings: Settings, max_checks: int | None = None) -> HandResult:
+    """Reach, joint limits, RULA and collisions of one hand's posture. ``max_checks``: the
+    collision-free search's budget (``None``: :func:`_resolve`'s own, as ``analyze`` uses;
+    a live drag may give less, and a search cut short says so in its reason)."""
     s2w = manikin.shoulder2world(side)
     shoulder = s2w[:3, 3].copy()
     elbow, wrist = _to_world(s2w, sol.elbow), _to_world(s2w, sol.wrist)
@@ -302,7 +316,8 @@ def _judge(point, manikin, side, arm, sol: Solution, target: Target, world, volu
         clearance = world.arm_clearance(shoulder, elbow, wrist, hand_rot, volumes, point.part)
         if clearance.collides:
             resolved = _resolve(point, manikin, side, arm, sol, target, world, volumes,
-                                settings)
+                                settings, **({} if max_checks is None
+                                             else {"max_checks": max_checks}))
         findings.append(_collision_finding(clearance, resolved, settings))
     return HandResult(side, arm, sol, shoulder, elbow, wrist, grasp, rula, clearance, resolved,
                       tuple(findings))
@@ -328,10 +343,18 @@ def _collision_finding(c: Clearance, resolved: Resolved | None, settings: Settin
     return Finding("collision", "ok", f"clear of the product ({near})", figures)
 
 
+#: How many candidate postures the collision-free search checks per hand in an analysis.
+_MAX_CHECKS = 200
+
+
 def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, world, volumes,
-             settings: Settings, max_checks: int = 200) -> Resolved:
+             settings: Settings, max_checks: int = _MAX_CHECKS) -> Resolved:
     """The collision-free posture nearest the natural one along the swivel (and the spin a
-    grasp leaves free), nearest first by |swivel change| + |spin change|."""
+    grasp leaves free), nearest first by |swivel change| + |spin change|.
+
+    At most ``max_checks`` candidate postures are checked. Below :data:`_MAX_CHECKS` (a live
+    drag's budget) a search that ran out says so: the full analysis might still find one.
+    """
     step = settings.collision_search_step_deg
     reach = settings.collision_search_max_deg
     offsets = np.arange(step, reach + 1e-9, step)
@@ -350,7 +373,11 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
     s2w = manikin.shoulder2world(side)
     grasp2hand = np.linalg.inv(arm.hand2grasp)
     checked = 0
+    cut_short = False
     for spin, about_rod in sorted(rotations, key=lambda r: abs(r[0]) + abs(r[1])):
+        if checked >= max_checks:
+            cut_short = True
+            break  # no candidate can be checked any more: the answer is "none found"
         grasp = sol.grasp.copy()
         rot = sol.grasp[:3, :3] @ rot_x(math.radians(spin))
         if about_rod:
@@ -363,6 +390,8 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
         q_all, inside = swivel_postures(arm, grasp, sol.swivel_deg + swivel_offsets)
         turn = abs(spin) + abs(about_rod)
         ks = [k for k in np.flatnonzero(inside) if turn or swivel_offsets[k]]
+        if len(ks) > max_checks - checked:
+            cut_short = True
         ks = ks[:max(0, max_checks - checked)]
         if not ks:
             continue
@@ -386,6 +415,10 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
                 how += (" and " if how else "") + f"the hand turned {turn:.0f} deg"
             return Resolved(True, f"a posture clear of it exists with {how}", q, elbow, wrist,
                             float(dsw), float(spin), moved, c)
+    if cut_short and max_checks < _MAX_CHECKS:
+        return Resolved(False, f"no collision-free posture among the {checked} nearest "
+                               "checked (the live drag's search budget; the full analysis "
+                               "searches further)")
     return Resolved(False, "no collision-free posture within the joint limits along the elbow "
                            f"swivel (up to {reach:.0f} deg) and the hand's free spin")
 
@@ -430,10 +463,59 @@ def _top(h: HandResult) -> str:
     return next(f.reason for f in h.findings if SEVERITIES.index(f.severity) == level)
 
 
+def _candidates(p: InteractionPoint, m: ManikinPlacement, mi: int, side: str,
+                arms: dict) -> tuple[tuple, list[Target]]:
+    """The arm key and the targets tried for one hand at one point (a ValueError if the
+    grasp does not fit): the one place that says what is solved, for :func:`analyze`, the
+    live drag (:mod:`workbench.core.live`) and :func:`stage_postures` alike."""
+    prim, mode = _grasp_for(p, side)
+    size = grasps.grasp_size_m(prim, mode)
+    key = (mi, side, mode, round(size, 6))
+    if key not in arms:
+        arms[key] = Arm.from_anthropometry(m.anthropometry, side, mode, size)
+    constraint = grasps.grasp_constraint(prim, mode)
+    targets = [_target(m, side, constraint)]
+    if constraint.axis is not None and not isinstance(prim, PushPoint):
+        # A handle or a box can be held either way round (thumb towards either end): both
+        # are tried and the more natural kept.
+        targets.append(_target(m, side, dataclasses.replace(
+            constraint, axis=-np.asarray(constraint.axis))))
+    return key, targets
+
+
+def _solve_one(arm: Arm, targets: list[Target], settings: Settings) -> tuple:
+    """``(arm, solution, target)`` for one hand exactly as :func:`analyze` chooses it:
+    stages 1-3 for every candidate, the best by :func:`_posture_key` (the first on a tie),
+    and stage 4 only for a kept candidate the closed form did not solve."""
+    batch = solve_many(arm, targets, adjust=False)
+    best = None
+    for i, target in enumerate(targets):
+        candidate = (arm, batch[i], target)
+        if best is None or _posture_key(candidate, settings) < _posture_key(best, settings):
+            best = candidate
+    if not best[1].converged:
+        best = (arm, solve_many(arm, [best[2]])[0], best[2])
+    return best
+
+
+def _select_points(layout: Layout, points) -> tuple[InteractionPoint, ...]:
+    if points is None:
+        return layout.points
+    if isinstance(points, str):
+        raise ValueError("points: expected a sequence of point ids, got a string")
+    wanted = list(points)
+    missing = [p for p in wanted if p not in layout.point_ids]
+    if missing:
+        raise KeyError(f"points: the layout has no point(s) {', '.join(map(repr, missing))}")
+    wanted = set(wanted)
+    return tuple(p for p in layout.points if p.id in wanted)
+
+
 def analyze(layout: Layout, geometry: dict | None = None,
             manikins: tuple[ManikinPlacement, ...] | None = None,
             settings: Settings = DEFAULT_SETTINGS, progress: Progress | None = None,
-            layout_file: str | None = None) -> AnalysisResult:
+            layout_file: str | None = None, world: CollisionWorld | None = None,
+            points: Sequence[str] | None = None) -> AnalysisResult:
     """Evaluate every interaction point of ``layout`` for every manikin.
 
     Parameters
@@ -446,14 +528,24 @@ def analyze(layout: Layout, geometry: dict | None = None,
         origin when the layout has none.
     progress
         Called as ``progress(done, total, message)``.
+    world
+        A collision world already built (from ``geometry``, parts moved with
+        ``CollisionWorld.move_part``), used instead of building one: an incremental
+        recompute after an edit need not rebuild every part's BVH. Takes precedence over
+        ``geometry``.
+    points
+        Analyse only the points with these ids (in layout order, whatever the order given);
+        ``None``: all. The result then holds only those points and their cells; combine it
+        with an earlier full result by :func:`merge_results`.
     """
     import time
 
     t0 = time.perf_counter()
     manikins = tuple(manikins) if manikins is not None else (
         layout.manikins or default_manikins())
-    points = layout.points
-    world = CollisionWorld(geometry) if geometry else None
+    points = _select_points(layout, points)
+    if world is None:
+        world = CollisionWorld(geometry) if geometry else None
     t_world = time.perf_counter() - t0
     # Group the solves by arm (manikin, side, grasp mode and size): one solve_many each.
     jobs: dict[tuple, list] = {}
@@ -463,18 +555,7 @@ def analyze(layout: Layout, geometry: dict | None = None,
         for pi, p in enumerate(points):
             for side in _sides(p):
                 try:
-                    prim, mode = _grasp_for(p, side)
-                    size = grasps.grasp_size_m(prim, mode)
-                    key = (mi, side, mode, round(size, 6))
-                    if key not in arms:
-                        arms[key] = Arm.from_anthropometry(m.anthropometry, side, mode, size)
-                    constraint = grasps.grasp_constraint(prim, mode)
-                    targets = [_target(m, side, constraint)]
-                    if constraint.axis is not None and not isinstance(prim, PushPoint):
-                        # A handle or a box can be held either way round (thumb towards
-                        # either end): both are tried and the more natural kept.
-                        targets.append(_target(m, side, dataclasses.replace(
-                            constraint, axis=-np.asarray(constraint.axis))))
+                    key, targets = _candidates(p, m, mi, side, arms)
                 except ValueError as exc:
                     unsolved[(mi, pi, side)] = str(exc)
                     continue
@@ -563,3 +644,284 @@ class _UnsolvedHand:
     def to_dict(self) -> dict:
         return {"hand": self.hand, "converged": False, "status": "problem",
                 "findings": [f.to_dict() for f in self.findings]}
+
+
+# ---------------------------------------------------------------------------------------
+# Incremental recompute: merging a partial analysis into an earlier one
+# ---------------------------------------------------------------------------------------
+def merge_results(old: dict, new: dict, layout: Layout,
+                  manikins: tuple[ManikinPlacement, ...] | None = None,
+                  missing: str = "error") -> dict:
+    """A results document (``docs/results-format.md``) from an earlier one and a partial
+    re-analysis: what a full ``analyze(layout).to_dict()`` would give, without re-analysing
+    the cells an edit left unchanged.
+
+    The cells of ``new`` replace those of ``old`` for the same (point, manikin); the
+    ``points`` and ``manikins`` entries, the cell order (points in layout order, manikins in
+    order within a point) and the ``summary`` are made from ``layout`` as it is now, so a
+    point or manikin the layout no longer has loses its cells. ``layout``, ``layout_file``,
+    ``created`` and ``workbench_version`` come from ``new`` (the later run).
+
+    Parameters
+    ----------
+    old, new : dict
+        Results documents (``AnalysisResult.to_dict()``), ``new`` typically from
+        ``analyze(layout, points=[...])``.
+    layout : Layout
+        The layout as it is now.
+    manikins : tuple of ManikinPlacement, optional
+        As :func:`analyze` takes them (default: the layout's, or the default family).
+    missing : {"error", "drop"}
+        What to do with a (point, manikin) of the layout that neither document has a current
+        cell for: raise a ValueError naming them (the default: a merged document silently
+        short of cells would misreport the summary) or leave it out.
+
+    Returns
+    -------
+    dict
+        A new document; the inputs are not changed.
+
+    Raises
+    ------
+    ValueError
+        If either is not a results document, their settings differ (cells judged by other
+        thresholds cannot be mixed), or cells are missing (``missing="error"``).
+
+    Notes
+    -----
+    Which cells an edit made stale is the caller's to say: moving a part can change the
+    clearance of any cell whose arm passes it, not only the cells of the points on it. As a
+    cheap guard, an ``old`` cell is not used when the point's or manikin's entry in ``old``
+    differs from the layout's now (it moved, or its grasp or the manikin changed) and
+    ``new`` has no cell for it: that counts as missing.
+    """
+    if missing not in ("error", "drop"):
+        raise ValueError(f"missing: must be 'error' or 'drop', got {missing!r}")
+    for name, doc in (("old", old), ("new", new)):
+        if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
+            raise ValueError(f"{name}: not a results document ({RESULTS_FORMAT!r})")
+        if doc.get("version") != RESULTS_VERSION:
+            raise ValueError(f"{name}: results version {doc.get('version')!r}, expected "
+                             f"{RESULTS_VERSION}")
+    if old.get("settings") != new.get("settings"):
+        raise ValueError("settings: the two documents were judged with different settings; "
+                         "re-analyse everything")
+    manikins = tuple(manikins) if manikins is not None else (
+        layout.manikins or default_manikins())
+    point_entries = {p.id: _point_dict(p) for p in layout.points}
+    manikin_entries = {m.id: _manikin_dict(m) for m in manikins}
+    old_points = {d["id"]: d for d in old.get("points", ())}
+    old_manikins = {d["id"]: d for d in old.get("manikins", ())}
+    new_cells = {(c["point"], c["manikin"]): c for c in new.get("cells", ())}
+    old_cells = {(c["point"], c["manikin"]): c for c in old.get("cells", ())}
+    cells, absent = [], []
+    for p in layout.points:
+        for m in manikins:
+            key = (p.id, m.id)
+            cell = new_cells.get(key)
+            if cell is None and old_points.get(p.id) == point_entries[p.id] \
+                    and old_manikins.get(m.id) == manikin_entries[m.id]:
+                cell = old_cells.get(key)
+            if cell is None:
+                absent.append(f"{p.id}/{m.id}")
+                continue
+            cells.append(cell)
+    if absent and missing == "error":
+        raise ValueError(f"cells: no current cell for {', '.join(absent)} (re-analyse those "
+                         "points, or pass missing='drop')")
+    summary = dict.fromkeys(SEVERITIES, 0)
+    for c in cells:
+        summary[c["status"]] += 1
+    import copy
+
+    out = {k: copy.deepcopy(v) for k, v in new.items()}  # any later keys of the format
+    out.update({
+        "format": RESULTS_FORMAT, "version": RESULTS_VERSION,
+        "layout": layout.name, "layout_file": new.get("layout_file"),
+        "created": new.get("created"), "workbench_version": new.get("workbench_version"),
+        "settings": copy.deepcopy(new["settings"]),
+        "manikins": list(manikin_entries.values()),
+        "points": list(point_entries.values()),
+        "summary": summary,
+        "cells": copy.deepcopy(cells),
+    })
+    # The documented key order, whatever ``new`` had first.
+    order = ("format", "version", "layout", "layout_file", "created", "workbench_version",
+             "settings", "manikins", "points", "summary", "cells")
+    return {**{k: out[k] for k in order}, **{k: v for k, v in out.items() if k not in order}}
+
+
+# ---------------------------------------------------------------------------------------
+# The paper's four stages of one cell, for showing how the posture came about
+# ---------------------------------------------------------------------------------------
+_STAGE_TITLES = (
+    "1. Sensorimotor estimate (Soechting and Flanders, Eqs. 1-2): the arm from the wrist's "
+    "distance, azimuth and elevation about the shoulder, the wrist in its functional position",
+    "2. Humeral rotation check: the elbow on the exact swivel circle of the target's wrist, "
+    "moved to the nearest swivel where the arm's joints are within their limits",
+    "3. Wrist alignment: the hand turned onto the grasp, the elbow swivel moved only where "
+    "the wrist's limits demand it",
+    "4. Final adjustment (Eqs. 3-4): the minimum-norm joint steps within the limits",
+)
+
+
+def stage_postures(layout: Layout, point_id: str, manikin_id: str, side: str | None = None,
+                   *, settings: Settings = DEFAULT_SETTINGS,
+                   manikins: tuple[ManikinPlacement, ...] | None = None,
+                   geometry: dict | None = None,
+                   world: CollisionWorld | None = None) -> list[dict]:
+    """The four stages of the seed paper's algorithm for one hand of one cell, for drawing.
+
+    The hand is solved exactly as :func:`analyze` solves it (the same candidates, both ends
+    of a handle, chosen by the same key, and stage 4 run only where stages 1-3 did not reach
+    the target), so the last stage is the posture the results report for that hand.
+
+    Parameters
+    ----------
+    layout, point_id, manikin_id
+        The cell. ``manikins`` as :func:`analyze` takes them.
+    side : {"right", "left"}, optional
+        The hand; may be left out when the point names one hand.
+    geometry, world
+        Optional, as for :func:`analyze`: with them the posture is also judged for
+        collisions, to say whether the results' collision-free alternative differs from the
+        natural posture drawn here.
+
+    Returns
+    -------
+    list of dict
+        Four dicts, in the order of ``posture.STAGE_NAMES``, each with the keys a results
+        hand dict uses for drawing (``"hand"``, ``"shoulder_mm"``, ``"elbow_mm"``,
+        ``"wrist_mm"``, ``"grasp_mm"``, ``"q_deg"`` by joint name; product frame,
+        millimetres and degrees) and ``"stage"`` (the name), ``"title"`` (a sentence for
+        people), ``"note"``, ``"swivel_deg"``, ``"position_error_mm"``,
+        ``"orientation_error_deg"`` (of that stage's grasp frame to the target),
+        ``"reached"`` (within 0.1 mm / 0.1 deg; on the last stage the results'
+        ``converged``, which also asks for the joint limits) and ``"resolved_differs"`` (True on
+        the last stage when the analysis found the natural posture colliding and reports a
+        collision-free one instead).
+
+    Raises
+    ------
+    KeyError
+        Unknown point or manikin.
+    ValueError
+        A side the point does not use, or a grasp that does not fit its primitive (the cell
+        is "not evaluated").
+    """
+    from workbench.core.posture import STAGE_NAMES, _as_arrays, _check
+
+    manikins = tuple(manikins) if manikins is not None else (
+        layout.manikins or default_manikins())
+    ids = [m.id for m in manikins]
+    if manikin_id not in ids:
+        raise KeyError(f"no manikin with id {manikin_id!r}")
+    mi = ids.index(manikin_id)
+    m = manikins[mi]
+    p = layout.point(point_id)
+    sides = _sides(p)
+    if side is None:
+        if len(sides) != 1:
+            raise ValueError(f"side: point {point_id!r} is for {p.hand} hands; give the side")
+        side = sides[0]
+    if side not in sides:
+        raise ValueError(f"side: point {point_id!r} does not use the {side!r} hand")
+    arms: dict = {}
+    key, targets = _candidates(p, m, mi, side, arms)
+    arm, sol, target = _solve_one(arms[key], targets, settings)
+    if world is None and geometry:
+        world = CollisionWorld(geometry)
+    resolved = None
+    if world is not None:
+        hand = _judge(p, m, side, arm, sol, target, world,
+                      ArmVolumes.from_anthropometry(m.anthropometry), settings)
+        resolved = hand.resolved if hand.resolved is not None and hand.resolved.found \
+            else None
+    n = len(sol.stages)
+    pos_err, ori_err, _ = _check(arm, np.radians(np.array([s.q for s in sol.stages])),
+                                 _as_arrays([target] * n, side))
+    s2w = m.shoulder2world(side)
+    out = []
+    for k, (stage, name) in enumerate(zip(sol.stages, STAGE_NAMES, strict=True)):
+        title = _STAGE_TITLES[k]
+        if k == 3:
+            if not sol.iterations and sol.converged:
+                title = ("4. Final adjustment (Eqs. 3-4): not needed, stages 1-3 reached the "
+                         "target within 0.1 mm and 0.1 deg")
+            elif sol.converged:
+                title += f", {sol.iterations} iterations to 0.1 mm and 0.1 deg"
+            else:
+                title += (f": the best posture within the limits, "
+                          f"{sol.shortfall_m * 1000:.0f} mm short of the target")
+            if resolved is not None:
+                how = resolved.reason.removeprefix("a posture clear of it exists with ")
+                title += (". This natural posture collides with the product; the analysis "
+                          f"reports a collision-free one nearby ({how})")
+        out.append({
+            "stage": name, "title": title, "note": stage.note,
+            "hand": side,
+            "q_deg": _named(stage.q),
+            "shoulder_mm": _mm(s2w[:3, 3]),
+            "elbow_mm": _mm(_to_world(s2w, stage.elbow)),
+            "wrist_mm": _mm(_to_world(s2w, stage.wrist)),
+            "grasp_mm": _mm(_to_world(s2w, stage.grasp_position)),
+            "swivel_deg": round(float(stage.swivel_deg), 1),
+            "position_error_mm": round(float(pos_err[k]) * 1000.0, 3),
+            "orientation_error_deg": round(float(ori_err[k]), 3),
+            "reached": bool(sol.converged) if k == 3 else bool(
+                pos_err[k] <= POSITION_TOL_M and ori_err[k] <= ORIENTATION_TOL_DEG),
+            "resolved_differs": bool(k == 3 and resolved is not None),
+        })
+    return out
+
+
+#: How near (metres) a moved part must come to a cell's arm for the cell's result to be in
+#: question: the clearance search's horizon (``CollisionWorld.arm_clearance``'s ``far_m``,
+#: 0.1 m), plus the thickest arm segment and the palm box around the hand (0.15 m).
+AFFECTED_WITHIN_M = 0.25
+
+
+def _segment_box_distance(p0: np.ndarray, p1: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                          samples: int = 16) -> float:
+    """Distance (m) from the segment p0-p1 to the box [lo, hi], sampled along the segment
+    (exact enough at a few cm for a yes/no within :data:`AFFECTED_WITHIN_M`)."""
+    t = np.linspace(0.0, 1.0, samples)[:, None]
+    pts = p0 + t * (p1 - p0)
+    gap = np.maximum(np.maximum(lo - pts, pts - hi), 0.0)
+    return float(np.sqrt(np.min(np.sum(gap * gap, axis=1))))
+
+
+def cells_near(results: dict, lo_m, hi_m, within_m: float = AFFECTED_WITHIN_M
+               ) -> list[tuple[str, str]]:
+    """The cells of a results document whose result a part in the box [lo_m, hi_m] could
+    change: an arm (shoulder-elbow, elbow-wrist, wrist-grasp, the hand's and the chosen
+    alternative's) within ``within_m`` of the box, or a posture that collides (its search
+    for a clear posture may go anywhere).
+
+    What an edit that moves a part makes stale, instead of every cell: the checks measure
+    clearance only within 0.1 m, so an arm far from the part cannot feel it move.
+    """
+    lo = np.asarray(lo_m, dtype=float).reshape(3)
+    hi = np.asarray(hi_m, dtype=float).reshape(3)
+    out = []
+    for cell in results.get("cells", []):
+        hands = list(cell.get("hands", [])) + list(cell.get("alternatives", []))
+        near = False
+        for h in hands:
+            if any(f.get("code") == "collision" and f.get("severity") == "problem"
+                   for f in h.get("findings", [])):
+                near = True
+                break
+            try:
+                joints = [np.asarray(h[k], dtype=float) / 1000.0
+                          for k in ("shoulder_mm", "elbow_mm", "wrist_mm", "grasp_mm")]
+            except KeyError:  # a hand not evaluated: nothing to keep
+                near = True
+                break
+            if any(_segment_box_distance(a, b, lo, hi) <= within_m
+                   for a, b in itertools.pairwise(joints)):
+                near = True
+                break
+        if near or not hands:
+            out.append((cell["point"], cell["manikin"]))
+    return out

@@ -105,6 +105,42 @@ def _capsule(p0, p1, radius) -> fcl.CollisionObject:
     return fcl.CollisionObject(fcl.Capsule(radius, length), fcl.Transform(quat, 0.5 * (p0 + p1)))
 
 
+def _bvh(vertices, faces):
+    """An fcl BVH collision object of a triangle mesh at the identity, and its vertices;
+    ``None`` for a mesh without faces (nothing to collide with)."""
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    f = np.ascontiguousarray(faces, dtype=np.int32)
+    if len(f) == 0:
+        return None
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
+        raise ValueError(f"part mesh: expected vertices (n, 3) and faces (m, 3), got "
+                         f"{v.shape} and {f.shape}")
+    model = fcl.BVHModel()
+    model.beginModel(len(v), len(f))
+    model.addSubModel(v, f)
+    model.endModel()
+    return fcl.CollisionObject(model, fcl.Transform()), v
+
+
+def _check_rigid4(transform) -> np.ndarray:
+    """A finite 4x4 rigid transform (proper rotation within 1e-6, last row 0 0 0 1)."""
+    try:
+        t = np.array(transform, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("transform: expected a 4x4 rigid transform of numbers") from None
+    if t.shape != (4, 4):
+        raise ValueError(f"transform: expected a 4x4 rigid transform, got shape {t.shape}")
+    if not np.all(np.isfinite(t)):
+        raise ValueError("transform: must be finite")
+    if not np.array_equal(t[3], [0.0, 0.0, 0.0, 1.0]):
+        raise ValueError(f"transform: last row must be (0, 0, 0, 1), got {t[3].tolist()}")
+    rot = t[:3, :3]
+    if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6) or np.linalg.det(rot) < 0.0:
+        raise ValueError("transform: rotation part must be a proper rotation (no scale, "
+                         "shear or mirror)")
+    return t
+
+
 class CollisionWorld:
     """The product's parts as fcl BVH meshes, and the arm's clearance to them.
 
@@ -117,19 +153,18 @@ class CollisionWorld:
 
     def __init__(self, parts: dict):
         self._objects = {}
-        self._boxes = {}
+        self._boxes = {}  # part id -> (lo, hi) of the vertices as built (untransformed)
+        self._vertices = {}  # part id -> the vertices as built (for a rotated part's box)
+        self._transforms = {}  # part id -> the 4x4 rigid transform set by move_part
         ids, los, his = [], [], []
         for pid, (vertices, faces) in parts.items():
-            v = np.ascontiguousarray(vertices, dtype=np.float64)
-            f = np.ascontiguousarray(faces, dtype=np.int32)
-            if len(f) == 0:
+            built = _bvh(vertices, faces)
+            if built is None:
                 continue
-            model = fcl.BVHModel()
-            model.beginModel(len(v), len(f))
-            model.addSubModel(v, f)
-            model.endModel()
-            self._objects[pid] = fcl.CollisionObject(model, fcl.Transform())
+            obj, v = built
+            self._objects[pid] = obj
             self._boxes[pid] = (v.min(0), v.max(0))
+            self._vertices[pid] = v
             ids.append(pid)
             los.append(v.min(0))
             his.append(v.max(0))
@@ -140,6 +175,77 @@ class CollisionWorld:
     @property
     def part_ids(self) -> tuple[str, ...]:
         return tuple(self._objects)
+
+    def part_transform(self, part_id: str) -> np.ndarray:
+        """The 4x4 rigid transform :meth:`move_part` last set on a part (identity if none),
+        relative to the vertices the part was built with."""
+        if part_id not in self._objects:
+            raise KeyError(f"no part with id {part_id!r} in the collision world")
+        t = self._transforms.get(part_id)
+        return np.eye(4) if t is None else t.copy()
+
+    def move_part(self, part_id: str, transform) -> None:
+        """Place a part by a rigid transform of the vertices it was built with.
+
+        What a dragged control needs: its collisions follow it without rebuilding the BVH
+        (fcl queries take the object's transform; the mesh's bounding-volume tree is
+        unchanged). Not cumulative: ``transform`` replaces the previous one, so the identity
+        puts the part back where it was built.
+
+        Parameters
+        ----------
+        part_id : str
+        transform : (4, 4) float
+            Rigid (proper rotation, last row 0 0 0 1), metres, product frame.
+
+        Notes
+        -----
+        The culling box follows exactly: for a pure translation the built box is shifted
+        (``min(v + t) == min(v) + t`` in floating point, so it equals the box of translated
+        vertices), otherwise it is the box of the transformed vertices, not of the rotated
+        box's corners, which would be larger and change the order in which parts are
+        queried (and so the order of the reported hits) against a world built from moved
+        vertices.
+        """
+        if part_id not in self._objects:
+            raise KeyError(f"no part with id {part_id!r} in the collision world")
+        t = _check_rigid4(transform)
+        rot, shift = t[:3, :3], t[:3, 3]
+        self._objects[part_id].setTransform(fcl.Transform(rot, shift))
+        lo, hi = self._boxes[part_id]
+        if np.array_equal(rot, np.eye(3)):
+            lo, hi = lo + shift, hi + shift
+        else:
+            v = self._vertices[part_id] @ rot.T + shift
+            lo, hi = v.min(0), v.max(0)
+        i = self._ids.index(part_id)
+        self._lo[i], self._hi[i] = lo, hi
+        self._transforms[part_id] = t
+
+    def add_or_replace_part(self, part_id: str, vertices, faces) -> None:
+        """Add a part, or rebuild one in place (its BVH built anew from these vertices, its
+        transform reset to the identity); a part without faces is removed.
+
+        For an edit that changes a part's shape; a part that only moves wants
+        :meth:`move_part`, which keeps its BVH.
+        """
+        built = _bvh(vertices, faces)
+        if part_id in self._objects:
+            i = self._ids.index(part_id)
+            keep = np.arange(len(self._ids)) != i
+            self._ids = tuple(p for p in self._ids if p != part_id)
+            self._lo, self._hi = self._lo[keep], self._hi[keep]
+            for d in (self._objects, self._boxes, self._vertices, self._transforms):
+                d.pop(part_id, None)
+        if built is None:
+            return
+        obj, v = built
+        self._objects[part_id] = obj
+        self._boxes[part_id] = (v.min(0), v.max(0))
+        self._vertices[part_id] = v
+        self._ids = (*self._ids, part_id)
+        self._lo = np.vstack([self._lo, v.min(0)])
+        self._hi = np.vstack([self._hi, v.max(0)])
 
     def _collide(self, obj, pid) -> bool:
         return fcl.collide(obj, self._objects[pid], fcl.CollisionRequest(),

@@ -51,6 +51,8 @@ __all__ = [
     "Part",
     "Task",
     "default_manikins",
+    "moved_control",
+    "moved_point",
 ]
 
 #: Which hand operates a control. ``"either"`` lets the analysis try both and report each;
@@ -569,6 +571,73 @@ def default_manikins(
         ManikinPlacement(name, anthro.preset(name), posture, position, heading_deg)
         for name in ("5F", "50M", "95M")
     )
+
+
+# ---------------------------------------------------------------------------------------
+# Moving a control (pure: the layout is not changed; the caller replaces the items)
+# ---------------------------------------------------------------------------------------
+def _translation(translation_m: Any) -> np.ndarray:
+    t = np.eye(4)
+    t[:3, 3] = _check_vector(translation_m, "translation_m")
+    return t
+
+
+def moved_point(point: InteractionPoint, translation_m) -> InteractionPoint:
+    """The interaction point translated by ``translation_m`` (3,) metres, product frame.
+
+    Its primitive and, for a two-handed point, the left hand's own grasp move together: they
+    are one control. The part it is on is not moved (see :func:`moved_control`).
+
+    Raises
+    ------
+    ValueError
+        ``"translation_m: ..."`` for anything but 3 finite numbers, or a non-point.
+    """
+    if not isinstance(point, InteractionPoint):
+        raise ValueError(f"point: must be an InteractionPoint, got {type(point).__name__}")
+    t = _translation(translation_m)
+    left = None if point.left is None else HandGrasp(point.left.primitive.transformed(t),
+                                                     point.left.grasp_mode)
+    return dataclasses.replace(point, primitive=point.primitive.transformed(t), left=left)
+
+
+def moved_control(layout: Layout, part_id: str, translation_m
+                  ) -> tuple[Part, tuple[InteractionPoint, ...]]:
+    """A part and the interaction points on it, translated together in the product frame.
+
+    Dragging a control moves its geometry and the grasp on it as one: the part's mesh
+    placement becomes ``T @ placement`` (``T`` the translation), and every point whose
+    ``part`` is ``part_id`` is translated by :func:`moved_point` (with its left-hand grasp,
+    if any, since that belongs to the same point). The layout is not changed: the caller
+    applies the items with ``layout.replace_part`` / ``layout.replace_point`` (one undo
+    step), or only evaluates them (a live drag).
+
+    Parameters
+    ----------
+    layout : Layout
+    part_id : str
+    translation_m : (3,) float
+        Metres, product frame.
+
+    Returns
+    -------
+    part : Part
+        The moved part.
+    points : tuple of InteractionPoint
+        The moved points on it, in layout order (empty if none).
+
+    Raises
+    ------
+    KeyError
+        If the layout has no such part.
+    ValueError
+        If ``translation_m`` is not 3 finite numbers.
+    """
+    t = _translation(translation_m)
+    part = layout.part(part_id)
+    mesh = dataclasses.replace(part.mesh, placement=t @ part.mesh.placement)
+    points = tuple(moved_point(p, t[:3, 3]) for p in layout.points if p.part == part_id)
+    return dataclasses.replace(part, mesh=mesh), points
 
 
 # ---------------------------------------------------------------------------------------

@@ -8,13 +8,14 @@ collapse, :func:`workbench.io.meshes.decimate`); the original file is never chan
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 
 import numpy as np
 
 from workbench.io.meshes import LoadedMesh, MeshError, decimate, load_mesh
 
-__all__ = ["load_layout_geometry", "load_part_meshes"]
+__all__ = ["GeometryCache", "load_layout_geometry", "load_part_meshes"]
 
 #: Parts with more faces than this are checked against a decimated copy of this many faces.
 COLLISION_FACES = 50_000
@@ -55,3 +56,119 @@ def load_layout_geometry(layout, collision_faces: int = COLLISION_FACES,
             mesh = decimate(mesh, collision_faces)
         out[pid] = (np.asarray(mesh.vertices), np.asarray(mesh.faces))
     return out
+
+
+def _stamp(path: str):
+    """What tells a changed file: its modification time and size (``None`` if unreadable:
+    the loader then says why)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return (st.st_mtime_ns, st.st_size)
+
+
+def _relative(new_placement: np.ndarray, old_placement: np.ndarray) -> np.ndarray:
+    """``new @ inv(old)`` of two rigid placements (the inverse by transposition: exact for
+    a rotation, unlike a general matrix inverse)."""
+    inv = np.eye(4)
+    rot = old_placement[:3, :3]
+    inv[:3, :3] = rot.T
+    inv[:3, 3] = -rot.T @ old_placement[:3, 3]
+    return new_placement @ inv
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    arr.setflags(write=False)
+    return arr
+
+
+class GeometryCache:
+    """The product geometry of a layout, kept between calls so that moving a part does not
+    read its CAD file again.
+
+    :meth:`geometry` gives what :func:`load_layout_geometry` gives, but a part whose mesh
+    file, units and node are already cached under another placement is produced from the
+    cached vertices by the rigid transform ``new_placement @ inv(old_placement)``: a
+    dragged control, or a whole product moved, costs a matrix product per part instead of a
+    file read (and, for a large part, a decimation). A file that changed on disk (its
+    modification time or size) is read again. Vertices always come from the copy first
+    read, so repeated moves do not accumulate rounding.
+
+    Parameters
+    ----------
+    collision_faces : int
+        As for :func:`load_layout_geometry`.
+
+    Attributes
+    ----------
+    reads : int
+        How many times a mesh file was read (for tests and for the status bar).
+    """
+
+    def __init__(self, collision_faces: int = COLLISION_FACES) -> None:
+        self.collision_faces = int(collision_faces)
+        self.reads = 0
+        # (path, units) -> (stamp, placement, LoadedMesh) as read
+        self._files: dict[tuple, tuple] = {}
+        # (path, units, node) -> (stamp, placement, vertices, faces) after selection and
+        # decimation
+        self._parts: dict[tuple, tuple] = {}
+
+    def clear(self) -> None:
+        """Forget everything (the next call reads every file)."""
+        self._files.clear()
+        self._parts.clear()
+
+    def _file(self, ref, stamp):
+        """The file's parts as read, and the placement they were read with."""
+        key = (ref.path, ref.units)
+        hit = self._files.get(key)
+        if hit is None or hit[0] != stamp or stamp is None:
+            placement = np.array(ref.placement, dtype=float)
+            loaded = load_mesh(ref.path, units=ref.units, placement=placement)
+            self.reads += 1
+            hit = (stamp, placement, loaded)
+            self._files[key] = hit
+            # Parts selected from an older copy of this file are stale.
+            for k in [k for k, v in self._parts.items() if k[:2] == key and v[0] != stamp]:
+                del self._parts[k]
+        return hit[1], hit[2]
+
+    def geometry(self, layout, progress: Callable[[int, int, str], None] | None = None
+                 ) -> dict:
+        """``part id -> (vertices (n, 3), faces (m, 3))`` (read-only arrays, metres, product
+        frame) for the collision checks, like :func:`load_layout_geometry`.
+
+        Raises
+        ------
+        MeshError
+            As :func:`load_layout_geometry` (a missing file, a node the file lacks).
+        """
+        out = {}
+        parts = layout.parts
+        stamps: dict[str, object] = {}
+        for i, part in enumerate(parts):
+            ref = part.mesh
+            if ref.path not in stamps:
+                stamps[ref.path] = _stamp(ref.path)
+            stamp = stamps[ref.path]
+            key = (ref.path, ref.units, part.node)
+            hit = self._parts.get(key)
+            if hit is None or hit[0] != stamp or stamp is None:
+                placement, loaded = self._file(ref, stamp)
+                mesh = _select(loaded, part.node, part.id)
+                if len(mesh.faces) > self.collision_faces:
+                    mesh = decimate(mesh, self.collision_faces)
+                hit = (stamp, placement, _frozen(np.array(mesh.vertices, dtype=float)),
+                       _frozen(np.array(mesh.faces)))
+                self._parts[key] = hit
+            _, placement, vertices, faces = hit
+            new = np.asarray(ref.placement, dtype=float)
+            if not np.array_equal(new, placement):
+                rel = _relative(new, placement)
+                vertices = _frozen(vertices @ rel[:3, :3].T + rel[:3, 3])
+            out[part.id] = (vertices, faces)
+            if progress is not None:
+                progress(i + 1, len(parts), f"loaded {part.name}")
+        return out
