@@ -43,6 +43,9 @@ def check_vtk_leaks():
     gc.collect()
     before = _vtk_objects()
     yield
+    from workbench.render.actors import clear_caches
+
+    clear_caches()  # bounded caches of posture shapes, not leaks
     gc.collect()
     leaked = sorted(name for key, name in _vtk_objects().items() if key not in before)
     assert not leaked, f"VTK objects left alive by the test: {leaked[:20]}"

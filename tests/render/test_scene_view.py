@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import weakref
 from contextlib import contextmanager
@@ -71,6 +72,16 @@ def test_a_changed_point_rebuilds_only_its_group(layout):
             old.grasp_mode, old.hand, old.part)
         layout.replace_point(moved)
         assert view.group("point", "far") == far_before  # the very same actors
+        # moved only: its actors are shifted, not rebuilt (a drag moves it per mouse move)
+        assert view.group("point", "near") == near_before
+        marker = view.group("point", "near")[-1]
+        centre = 0.5 * np.add(marker.GetBounds()[::2], marker.GetBounds()[1::2])
+        assert centre[0] == pytest.approx(moved.primitive.centre[0], abs=0.01)
+        # reshaped: rebuilt
+        p = moved.primitive
+        fatter = InteractionPoint(old.id, old.label, dataclasses.replace(p, radius=2 * p.radius),
+                                  old.grasp_mode, old.hand, old.part)
+        layout.replace_point(fatter)
         assert view.group("point", "near") != near_before
         marker = view.group("point", "near")[-1]
         centre = 0.5 * np.add(marker.GetBounds()[::2], marker.GetBounds()[1::2])

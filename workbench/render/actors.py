@@ -8,6 +8,8 @@ caller owns; they hold their own copies of the data (no numpy array must outlive
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
 from vtkmodules.vtkCommonCore import vtkPoints
@@ -248,6 +250,15 @@ def _capsule_arrays(p0: np.ndarray, p1: np.ndarray, r0: float, r1: float,
     axis = p1 - p0
     length = float(np.linalg.norm(axis))
     rot = _frame_with_z(axis if length > 1e-12 else np.array([0.0, 0.0, 1.0]))
+    # An arm's segments keep their lengths from frame to frame: the capsule is built once in
+    # its own frame and only moved (a drag redraws the arm at every mouse move).
+    v, f, nrm = _capsule_local(round(length, 4), float(r0), float(r1), int(around), int(rings))
+    return v @ rot.T + p0, f, nrm @ rot.T
+
+
+@lru_cache(maxsize=256)
+def _capsule_local(length: float, r0: float, r1: float, around: int, rings: int):
+    """The capsule of :func:`_capsule_arrays` along +z from the origin (read-only arrays)."""
     theta = np.linspace(0.0, 2.0 * np.pi, around, endpoint=False)
     circle = np.stack([np.cos(theta), np.sin(theta)], 1)
     # Rings from the p0 pole (-z) up to the p1 pole (+z): latitude a in [-90, 90] deg.
@@ -277,8 +288,9 @@ def _capsule_arrays(p0: np.ndarray, p1: np.ndarray, r0: float, r1: float,
     top = len(v) - 1
     faces.append(np.column_stack([last + k, last + kn, np.full(around, top)]))
     f = np.concatenate(faces)
-    world = v @ rot.T + p0
-    return world, f, nrm @ rot.T
+    for arr in (v, f, nrm):
+        arr.setflags(write=False)
+    return v, f, nrm
 
 
 def capsule_actor(p0, p1, radius, color=colours.ARM_RGB, opacity: float = 1.0) -> vtkActor:
@@ -424,7 +436,17 @@ def _hand_poly(hand2world: np.ndarray, side: str, hand_length_m: float, hand_bre
                grasp_mode: str | None) -> vtkPolyData:
     """A sketch of the hand in its frame (docs/kinematics.md: x radial, z distal, y dorsal for
     the right hand and palmar for the left): the palm as a flat box, the four fingers as one
-    broad chain of three boxes flexed towards the palm as the grasp mode holds them."""
+    broad chain of three boxes flexed towards the palm as the grasp mode holds them.
+
+    The sketch is built once per hand and grasp mode in the hand frame, then moved."""
+    local = _hand_local(side, round(float(hand_length_m), 6), round(float(hand_breadth_m), 6),
+                        grasp_mode)
+    return _transformed(local, np.asarray(hand2world, dtype=float))
+
+
+@lru_cache(maxsize=32)
+def _hand_local(side: str, hand_length_m: float, hand_breadth_m: float,
+                grasp_mode: str | None) -> vtkPolyData:
     hl, hb = hand_length_m, hand_breadth_m
     palmar = -1.0 if side == "right" else 1.0  # the y direction of the palm's front
     thick = grasps.PALM_THICKNESS_HB * hb
@@ -448,14 +470,21 @@ def _hand_poly(hand2world: np.ndarray, side: str, hand_length_m: float, hand_bre
         polys.append(_box_poly(origin + 0.5 * length * distal, rot,
                                [0.85 * hb, t, 1.02 * length]))
         origin = origin + length * distal
-    return _transformed(_append(polys), hand2world)
+    return _append(polys)
 
 
 def _triad_poly(frame: np.ndarray, length_m: float) -> vtkPolyData:
+    """The frame's axes as coloured arrows (x red, y green, z blue): one triad built at the
+    origin per length, moved to the frame."""
+    return _transformed(_triad_local(round(float(length_m), 6)), np.asarray(frame, float))
+
+
+@lru_cache(maxsize=8)
+def _triad_local(length_m: float) -> vtkPolyData:
     polys = []
-    o = frame[:3, 3]
+    o = np.zeros(3)
     for axis in range(3):
-        tip = o + length_m * frame[:3, axis]
+        tip = o + length_m * np.eye(3)[:, axis]
         p = _arrow_poly(o, tip, shaft_radius_m=0.04 * length_m)
         rgb = np.array(colours.TRIAD_RGB[axis]) * 255.0
         n = p.GetNumberOfPoints()
@@ -548,3 +577,15 @@ def reach_envelope_actor(envelope, shoulder2world=None, color=colours.ENVELOPE_R
     actor = _actor(out, color, opacity, ambient=0.3, diffuse=0.7, specular=0.05)
     actor.GetProperty().BackfaceCullingOn()  # the outer side only: half the clutter
     return actor
+
+
+def clear_caches() -> None:
+    """Drop the shapes kept for redrawing postures (capsules, hands, grasp triads).
+
+    They are bounded caches (a few dozen small meshes), kept so that a drag redraws the arm
+    at every mouse move without rebuilding them; the render tests' leak check clears them
+    before it counts VTK objects, and a long session need never call this.
+    """
+    for cached in (_capsule_local, _hand_local, _triad_local):
+        cached.cache_clear()
+

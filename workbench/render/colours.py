@@ -23,6 +23,8 @@ __all__ = [
     "HAND_RGB",
     "HIGHLIGHT_RGB",
     "PART_RGB",
+    "PATCH_RGB",
+    "PREVIEW_RGB",
     "PRIMITIVE_RGB",
     "SEVERITY_ORDER",
     "SEVERITY_RGB",
@@ -59,6 +61,13 @@ BODY_RGB = (0.62, 0.68, 0.78)
 ENVELOPE_RGB = (0.45, 0.62, 0.95)
 #: The selected point's halo.
 HIGHLIGHT_RGB = (0.00, 0.78, 0.92)
+#: A proposed primitive (a fit not yet accepted), drawn translucent: a violet that is none
+#: of the status colours nor the selection's cyan, so a proposal never reads as a result.
+PREVIEW_RGB = (0.62, 0.36, 0.90)
+#: The faces a pick selected on a part: a magenta, apart from the part's grey, the status
+#: colours (much more blue than the problem red), the selection's cyan and the preview's
+#: violet (lighter and redder).
+PATCH_RGB = (0.92, 0.30, 0.72)
 #: The grasp frame's x, y and z axes. The convention (x red, y green, z blue) is what every
 #: CAD user reads; the triad is small and only drawn with a posture, where the status colour
 #: is on the marker, not on the arm.

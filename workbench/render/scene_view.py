@@ -13,6 +13,8 @@ group               actors
                     shortfall when the control is out of reach
 ``envelope``        a manikin arm's reach envelope (translucent)
 ``highlight``       the selected point's halo
+``preview``         a proposed primitive (a fit not yet accepted), translucent violet
+``patch``           the faces a pick selected on a part, drawn over it in magenta
 ==================  =========================================================================
 
 The view subscribes to ``layout.events``; each handler (``_on_point_changed(id)`` ...)
@@ -21,19 +23,27 @@ Results (``docs/results-format.md``) come in through :meth:`SceneView.set_result
 point or manikin makes its results stale, so its marker turns grey (unknown) and a posture
 shown on it is taken away until new results arrive. No Qt here: the GUI's viewport owns the
 render window and calls ``Render()``.
+
+Picking (:meth:`SceneView.pick_part`, :meth:`SceneView.point_at`) works in VTK display
+coordinates: pixels of the render window, origin bottom-left; the GUI converts its widget
+coordinates (origin top-left, logical pixels) before asking.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 from vtkmodules.vtkCommonDataModel import vtkPolyData
+from vtkmodules.vtkCommonMath import vtkMatrix4x4
 from vtkmodules.vtkFiltersSources import vtkSuperquadricSource
 from vtkmodules.vtkRenderingCore import (
     vtkActor,
+    vtkCellPicker,
     vtkLightKit,
     vtkPolyDataMapper,
     vtkProp,
@@ -49,8 +59,10 @@ from workbench.render import actors, cameras, colours
 from workbench.render.envelope import ReachEnvelope, reach_envelope
 
 __all__ = [
+    "PICK_TOLERANCE",
     "MeshCache",
     "MeshSource",
+    "Pick",
     "SceneView",
     "cached_envelope",
     "marker_anchor",
@@ -65,6 +77,40 @@ BODY_OPACITY = 0.3
 #: The grasp the reach envelope is drawn for: a 30 mm handle in a power grip, the
 #: ``Arm.from_anthropometry`` default.
 ENVELOPE_GRASP_SIZE_M = 0.015
+
+#: The cell picker's tolerance, as a fraction of the render window's diagonal: a pick is a
+#: ray-triangle intersection, so this only matters on a part's silhouette.
+PICK_TOLERANCE = 0.0005
+
+#: How far the picked faces' highlight is pulled towards the camera (VTK's coincident
+#: topology offset, in depth-buffer units): it must win against the part it lies on.
+PATCH_OFFSET_UNITS = -4.0
+
+#: The opacity of a proposed primitive: the part stays visible through it.
+PREVIEW_OPACITY = 0.45
+
+
+@dataclass(frozen=True, eq=False)
+class Pick:
+    """What is under a position of the 3D view: a part's face.
+
+    Attributes
+    ----------
+    part_id : str
+    face_id : int
+        An index into the faces of ``MeshCache.arrays(part)``, the same numbering
+        :func:`workbench.core.patches.grow_patch` and ``fit_primitive`` take.
+    position : (3,) float
+        Where the view ray meets the face, product frame, metres.
+    normal : (3,) float
+        The face's unit normal (its winding's outward side), product frame.
+    """
+
+    part_id: str
+    face_id: int
+    position: np.ndarray
+    normal: np.ndarray
+
 
 #: Where the parts' geometry comes from (render may not import io: the caller hands it in).
 #: Either a callable ``loader(mesh_ref)`` returning the file's parts in metres, product frame,
@@ -118,10 +164,13 @@ def _file_parts(loaded) -> list[tuple[str, np.ndarray, np.ndarray]]:
 class MeshCache:
     """The parts' meshes as VTK data, shared by a view and its offscreen clones.
 
-    With a loader, files are keyed by the mesh reference (path, units, SHA-256, placement),
-    so parts naming nodes of one file read it once; with a mapping, by part id.
-    ``vtkPolyData`` is not tied to an OpenGL context, so a snapshot's renderer can draw the
-    same data as the GUI's.
+    With a loader, each file is read once, keyed by path, units and SHA-256 and asked for
+    *without* its placement: a part's placement is applied here, to the cached vertices, so
+    that moving a control (a new placement at every step of a drag) never reads its file
+    again. Only the latest placement of each part is kept (a drag leaves no trail of
+    copies). With a mapping, meshes are keyed by part id and taken as they are (product
+    frame). ``vtkPolyData`` is not tied to an OpenGL context, so a snapshot's renderer can
+    draw the same data as the GUI's.
     """
 
     def __init__(self, source: MeshSource | None = None) -> None:
@@ -130,25 +179,21 @@ class MeshCache:
                              f"{type(source).__name__}")
         self.source = source
         self._files: dict[tuple, list[tuple[str, np.ndarray, np.ndarray]]] = {}
-        self._polys: dict[tuple, vtkPolyData] = {}
+        # (file key, node) or (part id,) -> (placement bytes, value)
+        self._placed: dict[tuple, tuple[bytes, tuple[np.ndarray, np.ndarray]]] = {}
+        self._polys: dict[tuple, tuple[bytes, vtkPolyData]] = {}
 
     @staticmethod
     def _key(ref) -> tuple:
-        return (ref.path, ref.units, ref.sha256, np.asarray(ref.placement).tobytes())
+        return (ref.path, ref.units, ref.sha256)
 
-    def arrays(self, part) -> tuple[np.ndarray, np.ndarray]:
-        """``(vertices, faces)`` of a part: one node of its file, or all of it."""
-        if self.source is None:
-            raise ValueError("no mesh loader was given to the view (render does not read "
-                             "files itself: pass mesh_loader)")
-        if isinstance(self.source, Mapping):
-            if part.id not in self.source:
-                raise ValueError(f"no geometry for part {part.id!r}")
-            return _as_arrays(self.source[part.id])
+    def _local_arrays(self, part) -> tuple[np.ndarray, np.ndarray]:
+        """The part's node of its file (or all of it) in the file's own frame, metres."""
         ref, node = part.mesh, part.node
         key = self._key(ref)
         if key not in self._files:
-            self._files[key] = _file_parts(self.source(ref))
+            unplaced = dataclasses.replace(ref, placement=np.eye(4))
+            self._files[key] = _file_parts(self.source(unplaced))
         parts = self._files[key]
         if node is None:
             offsets = np.cumsum([0] + [len(v) for _, v, _ in parts[:-1]])
@@ -160,25 +205,79 @@ class MeshCache:
         names = ", ".join(n for n, _, _ in parts)
         raise ValueError(f"{ref.path}: no node {node!r} (the file has {names})")
 
-    def _part_key(self, part) -> tuple:
-        return ((part.id,) if isinstance(self.source, Mapping)
-                else (*self._key(part.mesh), part.node))
+    def arrays(self, part) -> tuple[np.ndarray, np.ndarray]:
+        """``(vertices, faces)`` of a part in the product frame: one node of its file, or
+        all of it, placed."""
+        if self.source is None:
+            raise ValueError("no mesh loader was given to the view (render does not read "
+                             "files itself: pass mesh_loader)")
+        if isinstance(self.source, Mapping):
+            if part.id not in self.source:
+                raise ValueError(f"no geometry for part {part.id!r}")
+            return _as_arrays(self.source[part.id])
+        key, stamp = self._part_key(part)
+        cached = self._placed.get(key)
+        if cached is None or cached[0] != stamp:
+            v, f = self._local_arrays(part)
+            placement = np.asarray(part.mesh.placement, dtype=float)
+            if not np.array_equal(placement, np.eye(4)):
+                v = np.asarray(v, dtype=float) @ placement[:3, :3].T + placement[:3, 3]
+            cached = (stamp, (v, f))
+            self._placed[key] = cached
+        return cached[1]
+
+    def _part_key(self, part) -> tuple[tuple, bytes]:
+        if isinstance(self.source, Mapping):
+            return (part.id,), b""
+        return ((*self._key(part.mesh), part.node),
+                np.asarray(part.mesh.placement, dtype=float).tobytes())
+
+    def _poly(self, kind: str, part, build) -> vtkPolyData:
+        key, stamp = self._part_key(part)
+        key = (kind, *key)
+        cached = self._polys.get(key)
+        if cached is None or cached[0] != stamp:
+            cached = (stamp, build())
+            self._polys[key] = cached
+        return cached[1]
 
     def polydata(self, part) -> vtkPolyData:
-        """The part's mesh with its normals, built once."""
-        key = self._part_key(part)
-        if key not in self._polys:
+        """The part's mesh with its normals, in the product frame (built once per
+        placement)."""
+        def build() -> vtkPolyData:
             v, f = self.arrays(part)
-            actor = actors.mesh_actor(v, f)
-            self._polys[key] = actor.GetMapper().GetInput()
-        return self._polys[key]
+            return actors.mesh_actor(v, f).GetMapper().GetInput()
+
+        return self._poly("mesh", part, build)
 
     def edges(self, part) -> vtkPolyData:
-        """The part's outline (sharp and open edges) as lines, built once."""
-        key = ("edges", *self._part_key(part))
-        if key not in self._polys:
-            self._polys[key] = actors.feature_edges(self.polydata(part))
-        return self._polys[key]
+        """The part's outline (sharp and open edges) as lines, built once per placement."""
+        return self._poly("edges", part, lambda: actors.feature_edges(self.polydata(part)))
+
+    def placed(self, part) -> tuple[vtkPolyData, vtkPolyData, np.ndarray | None]:
+        """``(mesh, outline, matrix)`` for drawing a part: the polydata as first built for
+        this part's file and node, and the rigid ``(4, 4)`` matrix that takes it from the
+        placement it was built at to the part's placement now (``None``: the same).
+
+        What the view draws a moving control with: a new placement costs a matrix on the
+        actor, not new normals and outlines at every step of a drag.
+        """
+        key, stamp = self._part_key(part)
+        key = ("placed", *key)
+        cached = self._polys.get(key)
+        if cached is None:
+            cached = (stamp, (self.polydata(part), self.edges(part),
+                              np.asarray(getattr(part.mesh, "placement", np.eye(4)),
+                                         dtype=float)))
+            self._polys[key] = cached
+        mesh, outline, built_at = cached[1]
+        if cached[0] == stamp:
+            return mesh, outline, None
+        now = np.asarray(part.mesh.placement, dtype=float)
+        inverse = np.eye(4)
+        inverse[:3, :3] = built_at[:3, :3].T
+        inverse[:3, 3] = -built_at[:3, :3].T @ built_at[:3, 3]
+        return mesh, outline, now @ inverse
 
 
 @lru_cache(maxsize=32)
@@ -270,10 +369,18 @@ class SceneView:
         self._cells: dict[tuple[str, str], dict] = {}
         self._stale: set[str] = set()  # points and manikins edited since the results
         self._posture: tuple[str, str, str | None] | None = None
+        self._live: dict[str, dict] = {}  # point id -> a cell computed during a drag
+        self._body_cache: dict[tuple, list[vtkProp]] = {}  # (manikin, arms used) -> sketch
+        # point id -> (the point its actors were built for, their status colour, the shift
+        # applied to them since): a moved point's actors are shifted, not rebuilt
+        self._points_built: dict[str, tuple] = {}
         self._posture_points: np.ndarray | None = None  # (k, 3) for the camera
         self._posture_meta: dict = {}
         self._envelopes: set[tuple[str, str]] = set()
         self._highlighted: str | None = None
+        self._preview = None  # the proposed primitive shown, if any
+        self._patch: tuple[str, np.ndarray] | None = None  # (part id, face ids) shown
+        self._picker: vtkCellPicker | None = None
         self._connections: list[tuple] = []
         self._closed = False
         for part in layout.parts:
@@ -337,7 +444,7 @@ class SceneView:
     def _build_part(self, part_id: str) -> None:
         part = self.layout.part(part_id)
         try:
-            poly = self._cache.polydata(part)
+            poly, outline, matrix = self._cache.placed(part)
         except Exception as exc:  # a broken file must not take the view down
             self.errors[part_id] = f"{part.name or part_id}: {exc}"
             log.warning("part %s not drawn: %s", part_id, str(exc))  # not exc: its frames
@@ -354,28 +461,68 @@ class SceneView:
         prop.SetAmbient(0.2)
         prop.SetDiffuse(0.8)
         prop.SetSpecular(0.1)
-        self._set_group(("part", part_id), [actor, actors.lines_actor(
-            self._cache.edges(part), colours.EDGE_RGB)])
+        edges = actors.lines_actor(outline, colours.EDGE_RGB)
+        if matrix is not None:
+            m = vtkMatrix4x4()
+            m.DeepCopy(np.asarray(matrix, dtype=float).ravel())
+            actor.SetUserMatrix(m)
+            edges.SetUserMatrix(m)
+        self._set_group(("part", part_id), [actor, edges])
 
     def _on_part_added(self, part_id: str) -> None:
         self._build_part(part_id)
 
     def _on_part_changed(self, part_id: str) -> None:
         self._build_part(part_id)
+        if self._patch is not None and self._patch[0] == part_id:
+            self.set_patch_highlight(None)  # its face ids may name other faces now
 
     def _on_part_removed(self, part_id: str) -> None:
         self.errors.pop(part_id, None)
         self._remove_group(("part", part_id))
+        if self._patch is not None and self._patch[0] == part_id:
+            self.set_patch_highlight(None)
 
     # -- points -----------------------------------------------------------------------------
     def status_of(self, point_id: str) -> str | None:
-        """The point's worst status in the current results (``None``: unknown or stale)."""
+        """The point's worst status in the current results (``None``: unknown or stale);
+        a live cell (:meth:`set_live_cell`) speaks for its point."""
+        if point_id in self._live:
+            return self._live[point_id].get("status")
         if point_id in self._stale:
             return None
         return self._status.get(point_id)
 
+    def set_live_cell(self, point_id: str, cell: dict | None) -> None:
+        """Show a cell computed while the point is being dragged (one manikin's, from
+        ``core.live.LiveCell``) in place of the results' stale ones: the marker takes its
+        status and :meth:`cell` returns it, so :meth:`show_posture` draws it. ``None``
+        drops it (the drag ended); :meth:`set_results` drops them all."""
+        before = self.status_of(point_id)
+        if cell is None:
+            self._live.pop(point_id, None)
+        else:
+            self._live[point_id] = cell
+        if point_id in self.layout.point_ids and self.status_of(point_id) != before:
+            self._build_point(point_id)  # the marker's colour
+
     def _build_point(self, point_id: str) -> None:
         point = self.layout.point(point_id)
+        built = self._points_built.get(point_id)
+        status = self.status_of(point_id)
+        if built is not None and built[1] == status and ("point", point_id) in self._groups:
+            delta = _translation_between(built[0], point)
+            if delta is not None:
+                # Moved only (a drag): the same actors, shifted; nothing is rebuilt.
+                offset = built[2] + delta
+                for prop in self._groups[("point", point_id)]:
+                    prop.SetPosition(*offset)
+                self._points_built[point_id] = (point, status, offset)
+                if self._highlighted == point_id:
+                    for prop in self._groups.get(("highlight",), ()):
+                        prop.AddPosition(*delta)
+                return
+        self._points_built[point_id] = (point, status, np.zeros(3))
         props: list[vtkProp] = [actors.primitive_actor(point.primitive)]
         if point.left is not None:
             props.append(actors.primitive_actor(point.left.primitive))
@@ -405,6 +552,7 @@ class SceneView:
 
     def _on_point_removed(self, point_id: str) -> None:
         self._remove_group(("point", point_id))
+        self._points_built.pop(point_id, None)
         if self._posture is not None and self._posture[0] == point_id:
             self.clear_posture()
         if self._highlighted == point_id:
@@ -445,6 +593,7 @@ class SceneView:
             raise ValueError(f"results: expected a results dict, got {type(results).__name__}")
         self._results = results
         self._stale.clear()
+        self._live.clear()
         self._status.clear()
         self._cells.clear()
         for cell in (results or {}).get("cells", []):
@@ -462,7 +611,11 @@ class SceneView:
                 self.clear_posture()
 
     def cell(self, point_id: str, manikin_id: str) -> dict | None:
-        """The results cell of a point and a manikin (``None`` if absent or stale)."""
+        """The results cell of a point and a manikin (``None`` if absent or stale), or
+        the live one of a point being dragged."""
+        live = self._live.get(point_id)
+        if live is not None and live.get("manikin") == manikin_id:
+            return live
         if point_id in self._stale or f"manikin:{manikin_id}" in self._stale:
             return None
         return self._cells.get((point_id, manikin_id))
@@ -488,8 +641,6 @@ class SceneView:
         KeyError
             If the layout has no such point or manikin, or the results no such cell.
         """
-        point = self.layout.point(point_id)
-        manikin = self.layout.manikin(manikin_id)
         cell = self.cell(point_id, manikin_id)
         if cell is None:
             raise KeyError(f"no (current) results for point {point_id!r} and manikin "
@@ -497,16 +648,31 @@ class SceneView:
         hands = [h for h in cell.get("hands", []) if "elbow_mm" in h]
         if side is not None:
             hands = [h for h in hands if h["hand"] == side]
+        self.show_hands(point_id, manikin_id, hands, cell.get("status"))
         self._posture = (point_id, manikin_id, side)
+
+    def show_hands(self, point_id: str, manikin_id: str, hands: list[dict],
+                   status: str | None) -> None:
+        """Draw arms given as results hand dicts (``shoulder_mm``, ``elbow_mm``, ``wrist_mm``,
+        ``grasp_mm``, ``q_deg``, ``hand``): a cell's posture, one stage of the algorithm
+        (``core.analysis.stage_postures``) or a live posture during a drag. Replaces any
+        posture shown; the colour of an out-of-reach line follows ``status``."""
+        point = self.layout.point(point_id)
+        manikin = self.layout.manikin(manikin_id)
+        self._posture = (point_id, manikin_id, None)
         props: list[vtkProp] = []
         pts = []
-        status = cell.get("status")
         for h in hands:
             arm_props, arm_pts = self._arm_props(point, manikin, h, status)
             props += arm_props
             pts += arm_pts
         used = {h["hand"] for h in hands}
-        body_props = self._body_props(manikin, used)
+        body_key = (manikin, frozenset(used))
+        body_props = self._body_cache.get(body_key)
+        if body_props is None:  # the same sketch for every posture of this manikin
+            if len(self._body_cache) >= 8:
+                self._body_cache.clear()
+            body_props = self._body_cache[body_key] = self._body_props(manikin, used)
         props += body_props
         pts.append(manikin.shoulder2world("right")[:3, 3])
         pts.append(manikin.shoulder2world("left")[:3, 3])
@@ -535,7 +701,7 @@ class SceneView:
         try:
             hg = point.grasp(side)
             mode = hg.grasp_mode
-            arm = Arm.from_anthropometry(a, side, mode, grasps.grasp_size_m(hg.primitive, mode))
+            arm = _arm_for(a, side, mode, grasps.grasp_size_m(hg.primitive, mode))
             q = np.radians([hand["q_deg"][n] for n in JOINT_NAMES])
             frames = forward(arm, q)
             s2w = manikin.shoulder2world(side)
@@ -662,6 +828,228 @@ class SceneView:
             props.append(actors.primitive_actor(prim, colours.HIGHLIGHT_RGB))
         self._set_group(("highlight",), props)
 
+    # -- picking ----------------------------------------------------------------------------
+    def _part_actors(self) -> dict[int, tuple[str, vtkActor]]:
+        """The parts' surface actors (not their outlines), by the actor's address."""
+        out = {}
+        for key, props in self._groups.items():
+            if key[0] == "part" and props:
+                out[id(props[0])] = (key[1], props[0])
+        return out
+
+    def _face_of_cell(self, part_id: str, cell_id: int, position: np.ndarray) -> int:
+        """The face of the part's arrays that the picked cell of its polydata is.
+
+        ``MeshCache.polydata`` runs the arrays through ``vtkPolyDataNormals``, which keeps
+        one cell per triangle in order (it splits points, not cells), so the ids agree; if a
+        future filter ever changed the cell count, the face nearest the picked position is
+        taken instead (found by the centroids: a fallback, not the normal path).
+        """
+        part = self.layout.part(part_id)
+        vertices, faces = self._cache.arrays(part)
+        poly = self._cache.polydata(part)
+        if poly.GetNumberOfCells() == len(faces) and 0 <= cell_id < len(faces):
+            return int(cell_id)
+        centroids = np.asarray(vertices, dtype=float)[np.asarray(faces)].mean(axis=1)
+        return int(np.argmin(np.linalg.norm(centroids - position, axis=1)))
+
+    def pick_part(self, x: float, y: float) -> Pick | None:
+        """The part's face under a display position, or ``None`` (background, a marker...).
+
+        Parameters
+        ----------
+        x, y : float
+            VTK display coordinates: render-window pixels, origin bottom-left.
+
+        Only the parts' surfaces are candidates (``PickFromList``): markers, primitives, the
+        posture and the previews never hide a part from the pick. A translucent part is
+        picked like an opaque one; a hidden one (visibility off) is not.
+        """
+        candidates = self._part_actors()
+        if not candidates:
+            return None
+        if self._picker is None:
+            self._picker = vtkCellPicker()
+            self._picker.SetTolerance(PICK_TOLERANCE)
+            self._picker.PickFromListOn()
+        picker = self._picker
+        picker.InitializePickList()
+        for _, actor in candidates.values():
+            picker.AddPickList(actor)
+        # the picker's ray ends at the clipping planes: fit them to the scene first, as a
+        # render would (the camera may have moved since the last frame)
+        self.renderer.ResetCameraClippingRange()
+        try:
+            if not picker.Pick(float(x), float(y), 0.0, self.renderer):
+                return None
+            actor = picker.GetActor()
+            hit = candidates.get(id(actor)) if actor is not None else None
+            if hit is None or picker.GetCellId() < 0:
+                return None
+            part_id = hit[0]
+            position = np.array(picker.GetPickPosition(), dtype=float)
+            face_id = self._face_of_cell(part_id, int(picker.GetCellId()), position)
+            vertices, faces = self._cache.arrays(self.layout.part(part_id))
+            tri = np.asarray(vertices, dtype=float)[np.asarray(faces)[face_id]]
+            normal = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+            length = float(np.linalg.norm(normal))
+            if length > 0.0:
+                normal = normal / length
+            else:  # a degenerate face: the picker's interpolated normal
+                normal = np.array(picker.GetPickNormal(), dtype=float)
+        finally:
+            picker.InitializePickList()  # hold no actor after the pick
+        position.setflags(write=False)
+        normal.setflags(write=False)
+        return Pick(part_id, face_id, position, normal)
+
+    def world_to_display(self, point) -> tuple[float, float]:
+        """Where a product-frame point is drawn: VTK display ``(x, y)``, origin bottom-left
+        (with the current camera)."""
+        p = actors._check_points(point, "point")
+        self.renderer.SetWorldPoint(float(p[0]), float(p[1]), float(p[2]), 1.0)
+        self.renderer.WorldToDisplay()
+        x, y, _ = self.renderer.GetDisplayPoint()
+        return float(x), float(y)
+
+    def _display_depth(self, point: np.ndarray) -> float:
+        self.renderer.SetWorldPoint(float(point[0]), float(point[1]), float(point[2]), 1.0)
+        self.renderer.WorldToDisplay()
+        return float(self.renderer.GetDisplayPoint()[2])
+
+    def _display_to_world(self, x: float, y: float, z: float) -> np.ndarray:
+        self.renderer.SetDisplayPoint(float(x), float(y), float(z))
+        self.renderer.DisplayToWorld()
+        w = np.array(self.renderer.GetWorldPoint(), dtype=float)
+        return w[:3] / w[3]
+
+    def display_ray(self, x: float, y: float) -> tuple[np.ndarray, np.ndarray]:
+        """The view ray through a display position: ``(origin, unit direction)``, the
+        origin on the near clipping plane (product frame, metres)."""
+        near = self._display_to_world(x, y, 0.0)
+        far = self._display_to_world(x, y, 1.0)
+        d = far - near
+        return near, d / np.linalg.norm(d)
+
+    def display_to_world_on_plane(self, x: float, y: float, plane_point,
+                                  plane_normal) -> np.ndarray | None:
+        """Where the view ray through a display position meets a plane (product frame,
+        metres); ``None`` when the ray runs parallel to it.
+
+        What a drag moves a control on: the plane through it facing the camera, so that the
+        control follows the mouse at its own depth.
+        """
+        p0 = actors._check_points(plane_point, "plane_point")
+        n = actors._check_points(plane_normal, "plane_normal")
+        length = float(np.linalg.norm(n))
+        if length == 0.0:
+            raise ValueError("plane_normal: must not be zero")
+        n = n / length
+        origin, direction = self.display_ray(x, y)
+        denom = float(np.dot(direction, n))
+        if abs(denom) < 1e-9:
+            return None
+        t = float(np.dot(p0 - origin, n)) / denom
+        return origin + t * direction
+
+    def point_at(self, x: float, y: float, tolerance_px: float = 8.0) -> str | None:
+        """The interaction point whose status marker is under a display position.
+
+        A marker is hit when the position lies within its drawn radius plus
+        ``tolerance_px`` of its centre (markers are small: a finger-sized target); of several,
+        the one whose edge is nearest wins, and of equals the one nearest the camera.
+        ``None`` when no marker is that close. ``x, y`` are VTK display coordinates.
+        """
+        if not tolerance_px >= 0:
+            raise ValueError(f"tolerance_px: must be >= 0, got {tolerance_px!r}")
+        cam = self.renderer.GetActiveCamera()
+        right = np.cross(np.array(cam.GetDirectionOfProjection()), np.array(cam.GetViewUp()))
+        right /= max(float(np.linalg.norm(right)), 1e-12)
+        best: tuple[float, float, str] | None = None
+        for point in self.layout.points:
+            if not self._groups.get(("point", point.id)):
+                continue
+            centre = self.marker_position(point.id)
+            depth = self._display_depth(centre)
+            if not 0.0 <= depth <= 1.0:  # behind the camera or clipped
+                continue
+            cx, cy = self.world_to_display(centre)
+            ex, ey = self.world_to_display(centre + self.marker_radius_m * right)
+            radius_px = float(np.hypot(ex - cx, ey - cy))
+            gap = float(np.hypot(float(x) - cx, float(y) - cy)) - radius_px
+            if gap <= tolerance_px and (best is None or (gap, depth) < best[:2]):
+                best = (gap, depth, point.id)
+        return None if best is None else best[2]
+
+    # -- previews ---------------------------------------------------------------------------
+    def set_preview(self, primitive) -> None:
+        """Show a proposed primitive (a fit the user has not accepted yet) translucent in
+        :data:`colours.PREVIEW_RGB`; ``None`` takes it away. Replaces any preview shown."""
+        if primitive is None:
+            self._preview = None
+            self._remove_group(("preview",))
+            return
+        actor = actors.primitive_actor(primitive, colours.PREVIEW_RGB, PREVIEW_OPACITY)
+        actor.PickableOff()
+        self._preview = primitive
+        self._set_group(("preview",), [actor])
+
+    @property
+    def preview(self):
+        """The proposed primitive shown (``None``: none)."""
+        return self._preview
+
+    def set_patch_highlight(self, part_id: str | None, face_ids=None) -> None:
+        """Draw the faces a pick selected on a part (all of them when ``face_ids`` is
+        omitted) in :data:`colours.PATCH_RGB`, pulled slightly towards the camera so they
+        cover the part's own surface; ``None`` clears it.
+
+        Raises
+        ------
+        KeyError
+            If the layout has no such part.
+        ValueError
+            If the part has no mesh in the view, or a face id is out of range.
+        """
+        if part_id is None:
+            self._patch = None
+            self._remove_group(("patch",))
+            return
+        part = self.layout.part(part_id)  # KeyError if unknown
+        if part_id in self.errors or not self._groups.get(("part", part_id)):
+            raise ValueError(f"part_id: part {part_id!r} is not drawn "
+                             f"({self.errors.get(part_id, 'no mesh')})")
+        vertices, faces = self._cache.arrays(part)
+        faces = np.asarray(faces)
+        if face_ids is None:
+            ids = np.arange(len(faces))
+        else:
+            ids = np.unique(np.asarray(face_ids).reshape(-1))
+            if ids.size == 0 or not np.issubdtype(ids.dtype, np.integer):
+                raise ValueError("face_ids: expected a non-empty sequence of face indices")
+            if ids[0] < 0 or ids[-1] >= len(faces):
+                raise ValueError(f"face_ids: face indices must be in [0, {len(faces) - 1}]")
+        poly = actors.polydata_from_arrays(vertices, faces[ids])
+        mapper = vtkPolyDataMapper()
+        mapper.SetInputData(poly)
+        mapper.ScalarVisibilityOff()
+        mapper.SetRelativeCoincidentTopologyPolygonOffsetParameters(-1.0, PATCH_OFFSET_UNITS)
+        actor = vtkActor()
+        actor.SetMapper(mapper)
+        prop = actor.GetProperty()
+        prop.SetColor(*colours.PATCH_RGB)
+        prop.SetAmbient(0.35)
+        prop.SetDiffuse(0.65)
+        prop.BackfaceCullingOff()
+        actor.PickableOff()
+        self._patch = (part_id, ids)
+        self._set_group(("patch",), [actor])
+
+    @property
+    def patch_highlight(self) -> tuple[str, np.ndarray] | None:
+        """``(part id, sorted face ids)`` of the highlighted faces (``None``: none)."""
+        return self._patch
+
     # -- cameras ----------------------------------------------------------------------------
     def view(self, name: str = "iso") -> None:
         """Set a standard camera: ``"front"``, ``"back"``, ``"top"``, ``"side"`` (from the
@@ -735,7 +1123,51 @@ class SceneView:
         self._connections.clear()
         for key in list(self._groups):
             self._remove_group(key)
+        self._preview = None
+        self._patch = None
+        self._picker = None
+        self._body_cache.clear()
         self._closed = True
+
+
+@lru_cache(maxsize=64)
+def _arm_for(anthropometry, side: str, mode: str, size_m: float) -> Arm:
+    """The arm a posture is drawn with (its hand frame), made once per manikin and grasp:
+    a drag redraws the posture at every mouse move."""
+    return Arm.from_anthropometry(anthropometry, side, mode, size_m)
+
+
+def _translation_between(old: InteractionPoint, new: InteractionPoint) -> np.ndarray | None:
+    """``new`` is ``old`` translated (its primitives, and nothing else, moved by one
+    vector): that vector; otherwise None."""
+    if old.id != new.id or (old.left is None) != (new.left is None) or \
+            (old.label, old.grasp_mode, old.hand, old.part, old.task) != \
+            (new.label, new.grasp_mode, new.hand, new.part, new.task):
+        return None
+    pairs = [(old.primitive, new.primitive)]
+    if old.left is not None:
+        if old.left.grasp_mode != new.left.grasp_mode:
+            return None
+        pairs.append((old.left.primitive, new.left.primitive))
+    delta = None
+    for a, b in pairs:
+        da, db = a.to_dict(), b.to_dict()
+        where = "centre" if "centre" in da else "position"
+        if da.keys() != db.keys() or where not in da:
+            return None
+        for key in da:
+            if key == where:
+                continue
+            if isinstance(da[key], str) or isinstance(db[key], str):
+                if da[key] != db[key]:
+                    return None
+            elif not np.allclose(da[key], db[key], rtol=0.0, atol=1e-12):
+                return None
+        d = np.asarray(db[where], dtype=float) - np.asarray(da[where], dtype=float)
+        if delta is not None and not np.allclose(d, delta, rtol=0.0, atol=1e-12):
+            return None
+        delta = d
+    return delta
 
 
 def _rounded_box(centre, rotation, size) -> vtkActor:

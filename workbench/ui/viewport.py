@@ -15,18 +15,29 @@ Three things learnt the hard way (``docs/stack.md``):
 * the render window must be ``Finalize()``-d before the widget goes, or the next window's
   OpenGL context can crash the process: :meth:`Viewport.finalize`, called by the main
   window's ``closeEvent``, and after it the widget never draws again.
+
+Gestures (:data:`MODES`): in every mode the left button orbits the camera and a click on a
+status marker emits :attr:`Viewport.point_clicked`; in ``"tag"`` mode a click on a part emits
+:attr:`Viewport.part_picked` with what is under it (a render ``Pick``); in ``"move"`` mode a
+press on a marker drags its point on the plane through the marker facing the camera
+(:attr:`Viewport.point_dragged` carries the total translation), and Esc cancels the drag.
+The widget's coordinates (logical pixels, origin top-left) are converted to VTK's display
+coordinates (framebuffer pixels, origin bottom-left) in one place,
+:meth:`Viewport.to_display`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
+from dataclasses import dataclass
 
 import numpy as np
 
 # The OpenGL back end registers the render window factories (the interactor style module
 # is loaded by the import of the trackball style below).
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-from PySide6.QtCore import QPoint, QRect, QTimer, Signal
+from PySide6.QtCore import QPoint, QPointF, QRect, Qt, QTimer, Signal
 from PySide6.QtGui import QImage, QPainter
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 from vtkmodules.qt.QVTKRenderWindowInteractor import QVTKRenderWindowInteractor
@@ -35,15 +46,53 @@ from vtkmodules.vtkRenderingCore import vtkRenderer
 
 from workbench.core.scene import Layout
 from workbench.io.meshes import load_mesh
-from workbench.render.scene_view import MeshCache, MeshSource, SceneView, style_renderer
+from workbench.render.scene_view import MeshCache, MeshSource, Pick, SceneView, style_renderer
 from workbench.render.snapshot import window_rgb
 
-__all__ = ["STANDARD_VIEWS", "MeshFiles", "Viewport"]
+__all__ = ["CLICK_SLOP_PX", "MODES", "STANDARD_VIEWS", "MeshFiles", "Viewport"]
 
 log = logging.getLogger(__name__)
 
 #: The views of the View menu, in its order, as ``SceneView.view`` names them.
 STANDARD_VIEWS: tuple[str, ...] = ("front", "top", "side", "iso", "fit")
+
+#: What the left button does besides orbiting the camera: ``"navigate"`` (nothing more),
+#: ``"tag"`` (a click on a part picks it) and ``"move"`` (a press on a marker drags its point).
+MODES: tuple[str, ...] = ("navigate", "tag", "move")
+
+#: A press and a release closer than this (logical pixels) are a click, not a drag: a hand
+#: on a mouse or a touchpad moves a pixel or two while clicking (Qt's own drag distance is
+#: 10 px on most platforms; picking wants a little less).
+CLICK_SLOP_PX = 5.0
+
+#: How far from a marker's drawn edge a press still hits it (logical pixels).
+MARKER_TOLERANCE_PX = 8.0
+
+
+def _xy(pos) -> tuple[float, float]:
+    """``(x, y)`` floats of a QPoint, a QPointF or a pair."""
+    if isinstance(pos, QPoint | QPointF):
+        return float(pos.x()), float(pos.y())
+    try:
+        x, y = pos
+        return float(x), float(y)
+    except (TypeError, ValueError):
+        raise ValueError(f"position: expected a QPoint, a QPointF or (x, y), got "
+                         f"{pos!r}") from None
+
+
+@dataclass
+class _Drag:
+    """A drag of a point's marker in "move" mode, from the press to the release."""
+
+    point_id: str
+    press_xy: tuple[float, float]  # widget coordinates of the press
+    anchor: np.ndarray  # (3,) the marker's centre at the press, product frame, m
+    normal: np.ndarray  # (3,) the drag plane's normal: the camera's view direction
+    start: np.ndarray  # (3,) where the press's ray met the plane
+    started: bool = False  # moved beyond CLICK_SLOP_PX (drag_started emitted)
+    cancelled: bool = False  # Esc: swallow the rest of the gesture
+    translation: np.ndarray | None = None  # the last (3,) emitted
 
 
 class MeshFiles:
@@ -59,8 +108,17 @@ class MeshFiles:
         self._files: dict[tuple, object] = {}
         self.reads = 0  # files read (the tests check the caching)
 
+    @staticmethod
+    def _key(ref) -> tuple:
+        return (ref.path, ref.units, ref.sha256, np.asarray(ref.placement).tobytes())
+
+    def remember(self, ref, loaded) -> None:
+        """Keep a mesh that was read elsewhere (an import, in a worker thread) under its
+        reference, so that drawing it reads nothing again."""
+        self._files[self._key(ref)] = loaded
+
     def __call__(self, ref):
-        key = (ref.path, ref.units, ref.sha256, np.asarray(ref.placement).tobytes())
+        key = self._key(ref)
         if key not in self._files:
             self._files[key] = load_mesh(ref.path, units=ref.units, placement=ref.placement)
             self.reads += 1
@@ -70,9 +128,49 @@ class MeshFiles:
 class _Interactor(QVTKRenderWindowInteractor):
     """VTK's Qt widget, made inert once finalised: a paint or resize event arriving after
     ``Finalize()`` (the window is being torn down) would otherwise make a new OpenGL
-    context for a window that is going away."""
+    context for a window that is going away.
+
+    Its mouse and key handlers give the viewport's gestures the first look at each event
+    (``gestures``, the :class:`Viewport`). A gesture that takes an event (a marker drag)
+    keeps it from VTK altogether, which is why this is done here rather than with VTK
+    observers: an event that never reaches ``vtkRenderWindowInteractor`` cannot start the
+    trackball style's rotation, whatever observers the style installs and at what priority
+    (an observer with an abort flag has to outrank the style's own and, from Python, reach
+    its command object), and the gesture sees Qt's own positions, buttons and key codes.
+    """
 
     finalized = False
+    gestures = None  # the Viewport, once it is built
+
+    def mousePressEvent(self, ev) -> None:
+        if self.finalized:
+            return
+        if self.gestures is not None and self.gestures._gesture_press(ev):
+            return
+        super().mousePressEvent(ev)
+
+    def mouseMoveEvent(self, ev) -> None:
+        if self.finalized:
+            return
+        if self.gestures is not None and self.gestures._gesture_move(ev):
+            return
+        super().mouseMoveEvent(ev)
+
+    def mouseReleaseEvent(self, ev) -> None:
+        if self.finalized:
+            return
+        if self.gestures is not None and self.gestures._gesture_release(ev):
+            return
+        super().mouseReleaseEvent(ev)  # VTK ends its rotation first, then the click counts
+        if self.gestures is not None:
+            self.gestures._gesture_click(ev)
+
+    def keyPressEvent(self, ev) -> None:
+        if self.finalized:
+            return
+        if self.gestures is not None and self.gestures._gesture_key(ev):
+            return
+        super().keyPressEvent(ev)
 
     def paintEvent(self, ev) -> None:
         if not self.finalized:
@@ -114,6 +212,22 @@ class Viewport(QWidget):
 
     #: Emitted after every finished frame (tests and the frame-rate display wait on it).
     rendered = Signal()
+    #: The interaction mode changed (one of :data:`MODES`).
+    mode_changed = Signal(str)
+    #: "tag" mode: a click on a part (not on a marker); the render layer's ``Pick``.
+    part_picked = Signal(object)
+    #: Any mode: a click on a point's status marker (the point id).
+    point_clicked = Signal(str)
+    #: "move" mode: a press on a marker moved beyond :data:`CLICK_SLOP_PX` (the point id).
+    point_drag_started = Signal(str)
+    #: During the drag, once per mouse move: the point id and the TOTAL translation since
+    #: the press, ``(3,) float`` metres in the product frame, on the plane through the
+    #: marker perpendicular to the camera's view direction.
+    point_dragged = Signal(str, object)
+    #: The button was released: the point id and the final total translation.
+    point_drag_finished = Signal(str, object)
+    #: Esc (or a change of mode or layout) ended the drag: the point should go back.
+    point_drag_cancelled = Signal(str)
 
     def __init__(self, layout: Layout, mesh_loader: MeshSource | None = None,
                  parent: QWidget | None = None) -> None:
@@ -134,6 +248,11 @@ class Viewport(QWidget):
         self.interactor.SetInteractorStyle(self._style)
         self.interactor.Initialize()
         self.render_window.AddObserver("EndEvent", self._on_frame_end)
+        self._mode = "navigate"
+        self._press: tuple[tuple[float, float], str | None] | None = None  # left press
+        self._drag: _Drag | None = None
+        self._hover_marker = False
+        self.interactor.gestures = self
         self._render_timer = QTimer(self)
         self._render_timer.setSingleShot(True)
         self._render_timer.setInterval(0)
@@ -158,12 +277,22 @@ class Viewport(QWidget):
         return self.scene.errors
 
     def set_layout(self, layout: Layout) -> None:
-        """Show another layout (a file was opened): the old scene is closed first."""
+        """Show another layout (a file was opened): the old scene is closed first (a drag
+        in progress is cancelled)."""
+        self.cancel_drag()
+        self._press = None
         self.scene.close()
         self.meshes = self._new_mesh_cache()  # the new layout's files are read afresh
         self.scene = SceneView(layout, self.renderer, self.meshes)
         self.scene.view("iso")
         self.request_render()
+
+    def remember_mesh(self, ref, loaded) -> None:
+        """A mesh file already read (``io.meshes.LoadedMesh``, unplaced) for ``ref``: the
+        view draws it without reading the file (File > Import reads it off the GUI thread)."""
+        source = self.meshes.source
+        if isinstance(source, MeshFiles):
+            source.remember(dataclasses.replace(ref, placement=np.eye(4)), loaded)
 
     def set_results(self, results: dict | None) -> None:
         """Colour the markers by a results document (``None``: no results)."""
@@ -190,6 +319,202 @@ class Viewport(QWidget):
         """A standard camera (:data:`STANDARD_VIEWS`, or any name ``SceneView.view`` takes)."""
         self.scene.view(name)
         self.request_render()
+
+    # -- picking, in the interactor widget's coordinates ---------------------------------
+    def _scale(self) -> tuple[float, float]:
+        """Framebuffer pixels per logical pixel, across and down: the render window's size
+        over the widget's (so a device pixel ratio of 2, or a fractional one, is whatever
+        the VTK widget actually made the framebuffer); the device pixel ratio before the
+        window has a size."""
+        w, h = self.interactor.width(), self.interactor.height()
+        rw, rh = self.render_window.GetSize()
+        if w > 0 and h > 0 and rw > 0 and rh > 0:
+            return rw / w, rh / h
+        r = float(self.interactor.devicePixelRatioF())
+        return r, r
+
+    def to_display(self, pos) -> tuple[float, float]:
+        """A position in the interactor widget (QPoint, QPointF or ``(x, y)``, logical
+        pixels, origin top-left) as VTK display coordinates (framebuffer pixels, origin
+        bottom-left), the way ``QVTKRenderWindowInteractor`` hands mouse events to VTK."""
+        x, y = _xy(pos)
+        sx, sy = self._scale()
+        return x * sx, (self.interactor.height() - y - 1.0) * sy
+
+    def from_display(self, x: float, y: float) -> tuple[float, float]:
+        """VTK display coordinates back to the interactor widget's (the inverse of
+        :meth:`to_display`)."""
+        sx, sy = self._scale()
+        return float(x) / sx, self.interactor.height() - 1.0 - float(y) / sy
+
+    def pick(self, pos) -> Pick | None:
+        """The part's face under a position of the interactor widget (``None``: none)."""
+        if self.finalized:
+            return None
+        return self.scene.pick_part(*self.to_display(pos))
+
+    def point_at(self, pos) -> str | None:
+        """The point whose status marker is under a position of the interactor widget."""
+        if self.finalized:
+            return None
+        sx, _ = self._scale()
+        return self.scene.point_at(*self.to_display(pos),
+                                   tolerance_px=MARKER_TOLERANCE_PX * sx)
+
+    def widget_position(self, world_point) -> QPoint:
+        """Where a product-frame point (metres) appears in the interactor widget, with the
+        current camera (what a test clicks at)."""
+        x, y = self.from_display(*self.scene.world_to_display(world_point))
+        return QPoint(round(x), round(y))
+
+    def show_preview(self, primitive) -> None:
+        """Show a proposed primitive translucent (``None`` takes it away)."""
+        self.scene.set_preview(primitive)
+        self.request_render()
+
+    def show_patch(self, part_id: str | None, face_ids=None) -> None:
+        """Highlight picked faces of a part (all of them without ``face_ids``; ``None``
+        clears it)."""
+        self.scene.set_patch_highlight(part_id, face_ids)
+        self.request_render()
+
+    # -- modes and gestures --------------------------------------------------------------
+    @property
+    def mode(self) -> str:
+        """The interaction mode, one of :data:`MODES`."""
+        return self._mode
+
+    def set_mode(self, name: str) -> None:
+        """Switch the interaction mode (a drag in progress is cancelled)."""
+        if name not in MODES:
+            raise ValueError(f"mode: must be one of {', '.join(MODES)}, got {name!r}")
+        if name == self._mode:
+            return
+        self.cancel_drag()
+        self._mode = name
+        self._hover_marker = False
+        self._update_cursor()
+        self.mode_changed.emit(name)
+
+    @property
+    def dragging(self) -> str | None:
+        """The point being dragged (``None``: no drag under way)."""
+        d = self._drag
+        return d.point_id if d is not None and d.started and not d.cancelled else None
+
+    def cancel_drag(self) -> None:
+        """End a drag without finishing it (emits ``point_drag_cancelled`` if it had
+        started); the rest of the gesture, up to the release, is swallowed."""
+        d = self._drag
+        if d is None or d.cancelled:
+            return
+        d.cancelled = True
+        self._update_cursor()
+        if d.started:
+            self.point_drag_cancelled.emit(d.point_id)
+
+    def _update_cursor(self) -> None:
+        d = self._drag
+        if d is not None and not d.cancelled:
+            self.interactor.setCursor(Qt.CursorShape.ClosedHandCursor)
+        elif self._mode == "tag":
+            self.interactor.setCursor(Qt.CursorShape.CrossCursor)
+        elif self._mode == "move" and self._hover_marker:
+            self.interactor.setCursor(Qt.CursorShape.OpenHandCursor)
+        else:
+            self.interactor.unsetCursor()
+
+    def _drag_translation(self, d: _Drag, pos) -> np.ndarray:
+        hit = self.scene.display_to_world_on_plane(*self.to_display(pos), d.anchor, d.normal)
+        if hit is None:  # the ray grazes the plane: keep the last translation
+            return np.zeros(3) if d.translation is None else d.translation
+        return hit - d.start
+
+    # The handlers below are called by _Interactor with each Qt event before VTK sees it;
+    # True means the gesture took the event (VTK never gets it).
+    def _gesture_press(self, ev) -> bool:
+        if self.finalized:
+            return True
+        if ev.button() != Qt.MouseButton.LeftButton:
+            return self._drag is not None  # other buttons do nothing during a drag
+        if self._drag is not None:  # a second press before the release: swallowed
+            return True
+        xy = _xy(ev.position())
+        point_id = self.point_at(xy)
+        self._press = (xy, point_id)
+        if self._mode != "move" or point_id is None:
+            return False  # VTK orbits; the release decides whether it was a click
+        anchor = np.asarray(self.scene.marker_position(point_id), dtype=float)
+        normal = np.asarray(self.renderer.GetActiveCamera().GetDirectionOfProjection(),
+                            dtype=float)
+        start = self.scene.display_to_world_on_plane(*self.to_display(xy), anchor, normal)
+        self._drag = _Drag(point_id, xy, anchor, normal, anchor if start is None else start)
+        self._update_cursor()
+        return True
+
+    def _gesture_move(self, ev) -> bool:
+        d = self._drag
+        if d is None:
+            if self._mode == "move" and ev.buttons() == Qt.MouseButton.NoButton:
+                hover = self.point_at(ev.position()) is not None
+                if hover != self._hover_marker:
+                    self._hover_marker = hover
+                    self._update_cursor()
+            return False
+        if d.cancelled:
+            return True
+        xy = _xy(ev.position())
+        if not d.started:
+            if np.hypot(xy[0] - d.press_xy[0], xy[1] - d.press_xy[1]) < CLICK_SLOP_PX:
+                return True
+            d.started = True
+            self.point_drag_started.emit(d.point_id)
+            if self._drag is not d or d.cancelled:  # a receiver cancelled it
+                return True
+        # one signal per move event, delivered now (the receiver takes 1-3 ms): nothing is
+        # queued, so the point never lags behind the mouse by more than one event
+        d.translation = self._drag_translation(d, xy)
+        self.point_dragged.emit(d.point_id, d.translation.copy())
+        return True
+
+    def _gesture_release(self, ev) -> bool:
+        d = self._drag
+        if ev.button() != Qt.MouseButton.LeftButton:
+            return d is not None
+        if d is None:
+            return False
+        self._drag = None
+        self._press = None
+        self._update_cursor()
+        if d.cancelled:
+            return True
+        if d.started:
+            self.point_drag_finished.emit(d.point_id, self._drag_translation(d, ev.position()))
+        else:  # the press never moved far: a click on the marker
+            self.point_clicked.emit(d.point_id)
+        return True
+
+    def _gesture_click(self, ev) -> None:
+        """After VTK has had a release it was given: a click if the mouse hardly moved."""
+        if ev.button() != Qt.MouseButton.LeftButton or self._press is None:
+            return
+        (x0, y0), point_id = self._press
+        self._press = None
+        x, y = _xy(ev.position())
+        if np.hypot(x - x0, y - y0) >= CLICK_SLOP_PX or self.finalized:
+            return
+        if point_id is not None:
+            self.point_clicked.emit(point_id)
+        elif self._mode == "tag":
+            pick = self.pick((x0, y0))  # where the press was (the camera may have moved
+            if pick is not None:  # by a pixel since: the same within CLICK_SLOP_PX)
+                self.part_picked.emit(pick)
+
+    def _gesture_key(self, ev) -> bool:
+        if ev.key() == Qt.Key.Key_Escape and self._drag is not None:
+            self.cancel_drag()
+            return True
+        return False
 
     # -- the camera, as plain data (sessions store it) -----------------------------------
     def camera_state(self) -> dict:
@@ -278,6 +603,9 @@ class Viewport(QWidget):
             return
         self._finalized = True
         self._render_timer.stop()
+        self._drag = None  # the window is going: no signals any more
+        self._press = None
+        self.interactor.gestures = None
         self.scene.close()
         self.render_window.RemoveObservers("EndEvent")
         self.interactor.finalized = True
