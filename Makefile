@@ -23,9 +23,16 @@ $(STAMP): pyproject.toml
 	$(PY) -c "from workbench.core.posture import warm_up; warm_up()"
 	@touch $(STAMP)
 
+# The analysis and its reports first (they need no display), then the window on the same
+# panel when there is a display to show it on (CI and fresh-check machines have none).
 run: setup
 	@mkdir -p out
 	$(VENV)/bin/workbench analyze layouts/operation_panel.json --json out/operation_panel.json --csv out/operation_panel.csv --pdf out/operation_panel.pdf
+	@if [ -n "$$DISPLAY$$WAYLAND_DISPLAY" ]; then \
+		$(VENV)/bin/workbench gui layouts/operation_panel.json; \
+	else \
+		echo "no display here: the reports are in out/; on a desktop 'make run' then opens the window (or: xvfb-run .venv/bin/workbench gui layouts/operation_panel.json)"; \
+	fi
 
 lint: setup
 	$(VENV)/bin/ruff check workbench tests tools

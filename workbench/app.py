@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 __all__ = ["APPLICATION_NAME", "ORGANIZATION_NAME", "SETTINGS_ENV", "configure_settings",
-           "create_window", "run"]
+           "create_window", "display_problem", "run"]
 
 log = logging.getLogger(__name__)
 
@@ -70,14 +70,34 @@ def create_window(argv_file: os.PathLike | str | None = None, settings=None):
 
     window = MainWindow(settings=settings)
     window.runner.warm_up()  # the first analysis then does not stall the GUI (workers.py)
-    if argv_file is not None:
-        path = os.fspath(argv_file)
-        QTimer.singleShot(0, lambda: window.open_file(path))
+
+    def first_steps() -> None:
+        # What a crashed workbench left comes first: recovering it is what the user lost.
+        if not window.offer_recovery() and argv_file is not None:
+            window.open_file(os.fspath(argv_file))
+
+    QTimer.singleShot(0, first_steps)
     return window
 
 
+def display_problem() -> str | None:
+    """Why no window can be shown here, or None (Qt would abort the process instead).
+
+    On Linux and the BSDs a window needs an X11 or Wayland display, unless a Qt platform
+    is chosen explicitly (``QT_QPA_PLATFORM=offscreen`` for scripted screenshots).
+    """
+    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")):
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+                or os.environ.get("QT_QPA_PLATFORM")):
+            return ("no display to open the window on (neither DISPLAY nor WAYLAND_DISPLAY "
+                    "is set). Run it on a desktop, or headless with `workbench analyze`; for "
+                    "a virtual display: xvfb-run workbench gui FILE")
+    return None
+
+
 def run(argv_file: os.PathLike | str | None = None, *,
-        settings_dir: os.PathLike | str | None = None) -> int:
+        settings_dir: os.PathLike | str | None = None,
+        quit_after_s: float | None = None, screenshot: os.PathLike | str | None = None) -> int:
     """Start the GUI and return its exit status when the window closes.
 
     Parameters
@@ -86,7 +106,12 @@ def run(argv_file: os.PathLike | str | None = None, *,
         A layout or session file to open.
     settings_dir : path-like, optional
         See :func:`configure_settings`.
+    quit_after_s : float, optional
+        Close the window after this many seconds (smoke tests, scripted screenshots).
+    screenshot : path-like, optional
+        With ``quit_after_s``: save a picture of the whole window just before closing.
     """
+    from PySide6.QtCore import QTimer
     from PySide6.QtWidgets import QApplication
 
     os.environ.setdefault("MPLBACKEND", "Agg")  # docs/stack.md: never a Qt backend for plots
@@ -97,4 +122,12 @@ def run(argv_file: os.PathLike | str | None = None, *,
     app.setApplicationDisplayName(APP_TITLE)
     window = create_window(argv_file, settings)
     window.show()
+    if quit_after_s is not None:
+        def finish() -> None:
+            if screenshot is not None:
+                window.grab_window_image().save(os.fspath(screenshot), "PNG")
+            window.undo_stack.setClean()  # a scripted run has nobody to ask
+            window.close()
+
+        QTimer.singleShot(int(quit_after_s * 1000), finish)
     return int(app.exec())

@@ -108,6 +108,10 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("file", type=Path, nargs="?", metavar="LAYOUT_OR_SESSION")
     g.add_argument("--settings-dir", type=Path, metavar="DIR",
                    help="keep the GUI's settings in this folder")
+    g.add_argument("--quit-after", type=float, metavar="SECONDS",
+                   help="close the window after this many seconds (smoke tests)")
+    g.add_argument("--screenshot", type=Path, metavar="PNG",
+                   help="with --quit-after: save a picture of the window before closing")
     return p
 
 
@@ -427,9 +431,19 @@ def _cmd_validate(args) -> int:
 
 # -- gui --------------------------------------------------------------------------------------
 def _cmd_gui(args) -> int:
-    from workbench.app import run  # Qt and VTK load only for the GUI
+    from workbench.app import display_problem, run  # Qt and VTK load only for the GUI
 
-    return run(args.file, settings_dir=args.settings_dir)
+    problem = display_problem()
+    if problem is not None:
+        print(f"workbench gui: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.file is not None and not args.file.exists():
+        print(f"workbench gui: {args.file}: no such file", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.screenshot is not None and args.quit_after is None:
+        raise UsageError("--screenshot needs --quit-after")
+    return run(args.file, settings_dir=args.settings_dir, quit_after_s=args.quit_after,
+               screenshot=args.screenshot)
 
 
 _COMMANDS = {"solve": _cmd_solve, "validate": _cmd_validate, "analyze": _cmd_analyze,
@@ -439,9 +453,8 @@ _COMMANDS = {"solve": _cmd_solve, "validate": _cmd_validate, "analyze": _cmd_ana
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return EXIT_OK
+    if args.command is None:  # `workbench` alone opens the window, as a desktop app does
+        args = parser.parse_args(["gui"])
     try:
         return _COMMANDS[args.command](args)
     except UsageError as exc:

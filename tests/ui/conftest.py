@@ -73,8 +73,10 @@ def make_window(qtbot):
     windows = []
 
     def make(path=None, **kwargs):
+        # Analysing on open is switched on where a test is about it.
+        kwargs.setdefault("auto_analyse", False)
         window = MainWindow(settings=QSettings(), **kwargs)
-        qtbot.addWidget(window)
+        # Not qtbot.addWidget: qtbot would close it before this fixture marks it clean.
         window.show()
         qtbot.waitExposed(window)
         if path is not None:
@@ -84,6 +86,7 @@ def make_window(qtbot):
 
     yield make
     for window in windows:
+        window.undo_stack.setClean()  # tests that edit are not asked to save at the end
         window.close()
         assert window.viewport.finalized, "closing the window must finalise VTK"
 

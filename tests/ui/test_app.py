@@ -93,14 +93,54 @@ def test_a_bad_file_on_the_command_line_is_a_message_not_a_crash(qtbot, message_
     window.close()
 
 
-def test_gui_is_a_subcommand_and_bare_workbench_prints_help(capsys):
+def test_bare_workbench_opens_the_window(monkeypatch):
+    import workbench.app
+
+    calls = []
+    monkeypatch.setattr(workbench.app, "run", lambda *a, **k: calls.append((a, k)) or 0)
+    monkeypatch.setenv("QT_QPA_PLATFORM", "offscreen")
     assert cli.main([]) == 0
-    out = capsys.readouterr().out
-    assert "gui" in out and "usage" in out.lower()
+    assert calls == [((None,), {"settings_dir": None, "quit_after_s": None,
+                                "screenshot": None})]
+
+
+def test_gui_help_lists_its_options(capsys):
     with pytest.raises(SystemExit) as exit_:
         cli.main(["gui", "--help"])
     assert exit_.value.code == 0
-    assert "--settings-dir" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "--settings-dir" in out and "--quit-after" in out
+
+
+def test_without_a_display_the_gui_says_so_and_exits_2(tmp_path):
+    env = {k: v for k, v in _env().items()
+           if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
+    done = subprocess.run([sys.executable, "-m", "workbench", "gui", str(OPERATION_PANEL)],
+                          capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+    assert done.returncode == 2
+    assert "no display" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_missing_file_is_refused_before_the_window_opens(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("QT_QPA_PLATFORM", "offscreen")
+    assert cli.main(["gui", str(tmp_path / "nope.json")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_a_scripted_run_opens_analyses_and_saves_a_picture(tmp_path):
+    """What `make run` does on a desktop, closed after a while: the window opens the sample,
+    analyses it on its own and is pictured."""
+    picture = tmp_path / "window.png"
+    done = subprocess.run(
+        [sys.executable, "-m", "workbench", "gui", str(OPERATION_PANEL), "--quit-after", "25",
+         "--screenshot", str(picture), "--settings-dir", str(tmp_path / "settings")],
+        capture_output=True, text=True, timeout=300, env=_env(), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "Traceback" not in done.stderr
+    from PySide6.QtGui import QImage
+
+    image = QImage(str(picture))
+    assert image.width() >= 800 and image.height() >= 600
 
 
 def test_the_cli_imports_no_qt_until_the_gui_starts():

@@ -42,7 +42,10 @@ def test_open_lists_points_and_manikins(make_window):
     assert window.tree.ids("manikin") == ["5F", "50M", "95M"]
     assert len(window.tree.ids("part")) == 14
     assert window.table.proxy.rowCount() == 10 and window.table.proxy.columnCount() == 3
-    assert window.windowTitle() == "Operation panel (operation_panel.json) - Ergonomics Workbench"
+    # "[*]" is where Qt draws the modified marker; unmodified, it shows nothing there
+    assert window.windowTitle() == \
+        "Operation panel (operation_panel.json)[*] - Ergonomics Workbench"
+    assert not window.isWindowModified()
     assert window.windowFilePath() == str(OPERATION_PANEL)
     assert window.viewport.errors == {}
     assert window.summary_label.text() == "not analysed"

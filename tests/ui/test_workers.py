@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 
+import numpy as np
 import pytest
 from gui_helpers import BOTTLE_CAP, OPERATION_PANEL
 
@@ -24,15 +25,15 @@ def runner(qtbot):
 
 @pytest.fixture
 def geometry_loads(monkeypatch):
-    """Count the worker's mesh loads (and the threads they ran on)."""
+    """Count the worker's geometry builds (and the threads they ran on)."""
     calls = []
-    real = workers.load_layout_geometry
+    real = workers.GeometryCache.geometry
 
-    def counting(layout, *args, **kwargs):
+    def counting(self, layout, *args, **kwargs):
         calls.append(threading.current_thread())
-        return real(layout, *args, **kwargs)
+        return real(self, layout, *args, **kwargs)
 
-    monkeypatch.setattr(workers, "load_layout_geometry", counting)
+    monkeypatch.setattr(workers.GeometryCache, "geometry", counting)
     return calls
 
 
@@ -52,9 +53,38 @@ def test_geometry_is_loaded_once_per_set_of_parts(runner, qtbot, geometry_loads)
     with qtbot.waitSignal(runner.finished, timeout=TIMEOUT_MS):
         runner.start(layout)
     assert len(geometry_loads) == 1
+    reads = runner.meshes.reads
     with qtbot.waitSignal(runner.finished, timeout=TIMEOUT_MS):
         runner.start(load_layout(OPERATION_PANEL))
-    assert len(geometry_loads) == 2
+    assert len(geometry_loads) == 2 and runner.meshes.reads > reads
+
+
+def test_a_moved_control_is_placed_anew_not_read_again(runner, qtbot):
+    from workbench.core.scene import moved_control
+
+    layout = load_layout(OPERATION_PANEL)
+    with qtbot.waitSignal(runner.finished, timeout=TIMEOUT_MS):
+        runner.start(layout)
+    reads = runner.meshes.reads
+    before = np.array(runner.geometry_for(layout)["knob_speed"][0])
+    part, points = moved_control(layout, "knob_speed", [0.0, 0.0, 0.3])
+    layout.replace_part(part)
+    for p in points:
+        layout.replace_point(p)
+    with qtbot.waitSignal(runner.finished, timeout=TIMEOUT_MS):
+        runner.start(layout)
+    assert runner.meshes.reads == reads
+    after = runner.geometry_for(layout)["knob_speed"][0]
+    np.testing.assert_allclose(after, before + np.array([0.0, 0.0, 0.3]), atol=1e-12)
+
+
+def test_an_incremental_run_analyses_only_the_points_asked(runner, qtbot):
+    layout = load_layout(OPERATION_PANEL)
+    with qtbot.waitSignal(runner.finished, timeout=TIMEOUT_MS) as sig:
+        runner.start(layout, points=("knob_speed",))
+    results, _, _, partial = sig.args
+    assert partial
+    assert {c["point"] for c in results["cells"]} == {"knob_speed"}
 
 
 def test_the_worker_analyses_a_copy(runner, qtbot):
@@ -62,7 +92,8 @@ def test_the_worker_analyses_a_copy(runner, qtbot):
     with qtbot.waitSignal(runner.finished, timeout=TIMEOUT_MS) as sig:
         runner.start(layout)
         layout.name = "renamed while it runs"  # the GUI may edit on
-    results, seconds, analysed = sig.args
+    results, seconds, analysed, partial = sig.args
+    assert not partial
     assert analysed is not layout and analysed.points == layout.points
     assert results["layout"] == analysed.name == "Unscrewing a bottle cap"
     assert seconds > 0

@@ -8,17 +8,19 @@ two-handed task, or the hand not chosen for an "either" point) gets a hand choos
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QSignalBlocker, Qt, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QComboBox,
     QFormLayout,
+    QHBoxLayout,
     QHeaderView,
     QLabel,
     QScrollArea,
     QSizePolicy,
     QTableWidget,
     QTableWidgetItem,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
@@ -88,6 +90,9 @@ def _fmt(value, digits: int = 1) -> str:
 class DetailsPanel(QScrollArea):
     """What one point x manikin cell of the results says, in full."""
 
+    #: ``(index)``: the stage of the algorithm to draw, 0-based; -1 for the analysed result.
+    stage_requested = Signal(int)
+
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setWidgetResizable(True)
@@ -119,7 +124,32 @@ class DetailsPanel(QScrollArea):
         self.clearance_label = QLabel()
         self.clearance_label.setWordWrap(True)
         self.clearance_label.setTextFormat(Qt.TextFormat.PlainText)
+        # Stepping through the seed paper's stages for this cell (the main window computes
+        # and draws them; this panel only offers the choice and shows the joint angles).
+        self.stage_choice = QComboBox()
+        self.stage_choice.setObjectName("stage_choice")
+        self.stage_choice.setToolTip("Show the posture after each stage of the algorithm")
+        self.stage_choice.currentIndexChanged.connect(self._on_stage_chosen)
+        self.stage_prev = QToolButton()
+        self.stage_prev.setObjectName("stage_prev")
+        self.stage_prev.setArrowType(Qt.ArrowType.LeftArrow)
+        self.stage_prev.setToolTip("The previous stage")
+        self.stage_prev.clicked.connect(lambda: self.step_stage(-1))
+        self.stage_next = QToolButton()
+        self.stage_next.setObjectName("stage_next")
+        self.stage_next.setArrowType(Qt.ArrowType.RightArrow)
+        self.stage_next.setToolTip("The next stage")
+        self.stage_next.clicked.connect(lambda: self.step_stage(1))
+        stage_row = QHBoxLayout()
+        stage_row.addWidget(self.stage_prev)
+        stage_row.addWidget(self.stage_choice, 1)
+        stage_row.addWidget(self.stage_next)
+        self.stage_note = QLabel()
+        self.stage_note.setWordWrap(True)
+        self.stage_note.setStyleSheet("color: #555; font-style: italic")
         form.addRow("Hand:", self.hand_choice)
+        form.addRow("Stage:", stage_row)
+        form.addRow("", self.stage_note)
         form.addRow("Why this hand:", self.choice_reason)
         form.addRow("Clearance:", self.clearance_label)
         self.joint_table = _table(["Joint", "Angle", "Range", "State"])
@@ -152,6 +182,7 @@ class DetailsPanel(QScrollArea):
         box.addStretch(1)
         self._cell: dict | None = None
         self._hands: list[dict] = []
+        self._stages: list[dict] = []
         self.show_cell(None)
 
     # -- what is shown ------------------------------------------------------------------
@@ -168,6 +199,7 @@ class DetailsPanel(QScrollArea):
         self._content.setVisible(cell is not None)
         if cell is None:
             self._hands = []
+            self.set_stages([])
             return
         point = point_label or cell.get("point", "")
         manikin = cell.get("manikin", "")
@@ -194,10 +226,66 @@ class DetailsPanel(QScrollArea):
         self.hand_choice.setCurrentIndex(0)
         self.hand_choice.blockSignals(False)
         self._show_hand(self._hands[0] if self._hands else {})
+        self.set_stages([])
 
     def _on_hand_chosen(self, index: int) -> None:
         if 0 <= index < len(self._hands):
             self._show_hand(self._hands[index])
+            self.set_stages([])
+            self.stage_requested.emit(-1)
+
+    # -- the algorithm's stages ---------------------------------------------------------
+    @property
+    def shown_hand(self) -> dict:
+        """The results hand dict on show (the used one, or an alternative chosen)."""
+        i = self.hand_choice.currentIndex()
+        return self._hands[i] if 0 <= i < len(self._hands) else {}
+
+    @property
+    def stage_index(self) -> int:
+        """The stage shown, 0-based; -1 for the analysed result."""
+        return self.stage_choice.currentIndex() - 1
+
+    def set_stages(self, stages: list[dict]) -> None:
+        """Offer these stage postures (``core.analysis.stage_postures``' dicts); the
+        choice goes back to the analysed result. No signal."""
+        self._stages = list(stages)
+        with QSignalBlocker(self.stage_choice):
+            self.stage_choice.clear()
+            self.stage_choice.addItem("Result (as analysed)")
+            for st in self._stages:
+                self.stage_choice.addItem(st.get("title", st.get("stage", "?")))
+            self.stage_choice.setCurrentIndex(0)
+        self._update_stage_buttons()
+        self.stage_note.setText("")
+
+    def step_stage(self, step: int) -> None:
+        """Show the previous (-1) or next (+1) stage."""
+        n = self.stage_choice.count()
+        self.stage_choice.setCurrentIndex(max(0, min(n - 1, self.stage_choice.currentIndex()
+                                                     + step)))
+
+    def _update_stage_buttons(self) -> None:
+        i, n = self.stage_choice.currentIndex(), self.stage_choice.count()
+        self.stage_prev.setEnabled(i > 0)
+        self.stage_next.setEnabled(0 <= i < n - 1)
+
+    def _on_stage_chosen(self, index: int) -> None:
+        self._update_stage_buttons()
+        hand = self.shown_hand
+        if index <= 0 or index - 1 >= len(self._stages):
+            self.stage_note.setText("")
+            self._fill_joints(hand, list(hand.get("findings", [])))
+        else:
+            stage = self._stages[index - 1]
+            err = stage.get("position_error_mm")
+            note = f"The posture after this stage; the hand is {err:.0f} mm from the " \
+                "target." if isinstance(err, int | float) else ""
+            if stage.get("resolved_differs"):
+                note += " The result was then moved clear of a collision."
+            self.stage_note.setText(note.strip())
+            self._fill_joints({**hand, "q_deg": stage.get("q_deg", {})}, [])
+        self.stage_requested.emit(index - 1)
 
     def _show_hand(self, hand: dict) -> None:
         findings = list(hand.get("findings", []))

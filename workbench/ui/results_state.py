@@ -10,9 +10,13 @@ equivalent (``SceneView.cell``), since the render layer cannot import this one.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from workbench.core.scene import Layout, default_manikins
+from workbench.core.analysis import cells_near
+from workbench.core.scene import Layout, Part, default_manikins
 from workbench.render import colours
 
 __all__ = ["ResultsState"]
@@ -30,13 +34,20 @@ class ResultsState(QObject):
     #: The results were replaced, or some of them went stale.
     changed = Signal()
 
-    def __init__(self, layout: Layout, parent: QObject | None = None) -> None:
+    def __init__(self, layout: Layout, parent: QObject | None = None,
+                 part_bounds: Callable[[Part], tuple | None] | None = None) -> None:
         super().__init__(parent)
         self._layout = layout
+        #: ``part -> (lo (3,), hi (3,))`` in metres, product frame, or None if unknown:
+        #: with it, a moved part makes stale only the cells whose arms pass near it.
+        self.part_bounds = part_bounds
+        self._parts_seen: dict[str, Part] = {p.id: p for p in layout.parts}
+        self._stale_cells: set[tuple[str, str]] = set()
         self._results: dict | None = None
         self._cells: dict[tuple[str, str], dict] = {}
         self._stale_points: set[str] = set()
         self._stale_manikins: set[str] = set()
+        self._live: dict[str, dict] = {}  # point id -> a cell computed during a drag
         self._connections: list[tuple] = []
         self._connect()
 
@@ -49,8 +60,13 @@ class ResultsState(QObject):
         ev = self._layout.events
         for signal, slot in ((ev.point_changed, self._on_point_changed),
                              (ev.point_removed, self._on_point_changed),
+                             (ev.point_added, self._on_point_changed),
                              (ev.manikin_changed, self._on_manikin_changed),
-                             (ev.manikin_removed, self._on_manikin_changed)):
+                             (ev.manikin_removed, self._on_manikin_changed),
+                             (ev.manikin_added, self._on_manikin_changed),
+                             (ev.part_added, self._on_part_changed),
+                             (ev.part_changed, self._on_part_changed),
+                             (ev.part_removed, self._on_part_changed)):
             signal.connect(slot)
             self._connections.append((signal, slot))
 
@@ -63,6 +79,7 @@ class ResultsState(QObject):
         """Follow another layout, with its results (or none)."""
         self._disconnect()
         self._layout = layout
+        self._parts_seen = {p.id: p for p in layout.parts}
         self._connect()
         self.set_results(results)
 
@@ -74,6 +91,58 @@ class ResultsState(QObject):
         if self._results is not None and point_id not in self._stale_points:
             self._stale_points.add(point_id)
             self.changed.emit()
+
+    def _on_part_changed(self, part_id: str) -> None:
+        old = self._parts_seen.get(part_id)
+        new = self._layout.part(part_id) if part_id in self._layout.part_ids else None
+        if new is None:
+            self._parts_seen.pop(part_id, None)
+        else:
+            self._parts_seen[part_id] = new
+        if self._results is not None and self._mark_near_parts([old, new]):
+            self.changed.emit()
+
+    def _mark_near_parts(self, parts) -> bool:
+        """A part that moved, came or went (its old and new selves in ``parts``) can block
+        or free the arms near it: those cells (``core.analysis.cells_near``), and the points
+        on it, are stale; every point is when the part's extent is unknown."""
+        boxes = []
+        known = self.part_bounds is not None
+        for part in parts:
+            if part is None:
+                continue
+            box = self.part_bounds(part) if known else None
+            if box is None:
+                known = False
+                break
+            boxes.append(np.asarray(box, dtype=float))
+        before = (len(self._stale_points), len(self._stale_cells))
+        if not known or not boxes:
+            self._stale_points.update(self._layout.point_ids)
+        else:
+            lo = np.min([b[0] for b in boxes], axis=0)
+            hi = np.max([b[1] for b in boxes], axis=0)
+            ids = {p.id for p in parts if p is not None}
+            self._stale_points.update(p.id for p in self._layout.points if p.part in ids)
+            self._stale_cells.update(cells_near(self._results, lo, hi))
+        return (len(self._stale_points), len(self._stale_cells)) != before
+
+    def to_recompute(self) -> tuple[tuple[str, ...], bool]:
+        """What an incremental analysis must redo: ``(point ids, everything)``.
+
+        The points edited since the analysis or without a result (added since), in layout
+        order; ``everything`` is True when a manikin changed, came or went (every point is
+        redone for it) or there are no results at all.
+        """
+        ids = self._layout.point_ids
+        if self._results is None or self._stale_manikins or any(
+                m not in {c[1] for c in self._cells} for m in self._layout.manikin_ids):
+            return ids, True
+        known = {c[0] for c in self._cells}
+        stale_cells = {p for p, _ in self._stale_cells}
+        todo = tuple(p for p in ids if p in self._stale_points or p not in known
+                     or p in stale_cells)
+        return todo, len(todo) == len(ids)
 
     def _on_manikin_changed(self, manikin_id: str) -> None:
         if self._results is not None and manikin_id not in self._stale_manikins:
@@ -96,11 +165,19 @@ class ResultsState(QObject):
         if results is not None and not isinstance(results, dict):
             raise ValueError(f"results: expected a results dict, got {type(results).__name__}")
         self._results = results
+        self._live.clear()
         self._cells = {(c["point"], c["manikin"]): c
                        for c in (results or {}).get("cells", [])}
         self._stale_points.clear()
         self._stale_manikins.clear()
+        self._stale_cells.clear()
+        self._parts_seen = {p.id: p for p in self._layout.parts}
         if results is not None and analysed is not None:
+            # parts edited while the analysis ran
+            then = {p.id: p for p in analysed.parts}
+            for pid in set(then) | set(self._parts_seen):
+                if then.get(pid) != self._parts_seen.get(pid):
+                    self._mark_near_parts([then.get(pid), self._parts_seen.get(pid)])
             before = {p.id: p for p in analysed.points}
             self._stale_points.update(p.id for p in self._layout.points
                                       if p.id in before and before[p.id] != p)
@@ -127,16 +204,38 @@ class ResultsState(QObject):
             return manikin_id
 
     def is_stale(self, point_id: str, manikin_id: str) -> bool:
-        """True when an edit since the analysis makes this cell's result untrue."""
-        return point_id in self._stale_points or manikin_id in self._stale_manikins
+        """True when an edit since the analysis makes this cell's result untrue (a live
+        cell is current: it was computed for the point as it is now)."""
+        if self.is_live(point_id, manikin_id):
+            return False
+        return point_id in self._stale_points or manikin_id in self._stale_manikins or \
+            (point_id, manikin_id) in self._stale_cells
 
     @property
     def any_stale(self) -> bool:
-        return bool(self._stale_points or self._stale_manikins)
+        return bool(self._stale_points or self._stale_manikins or self._stale_cells)
 
     def cell(self, point_id: str, manikin_id: str) -> dict | None:
-        """The results cell (stale or not), or None when the results have none."""
+        """The results cell (stale or not), or None when the results have none; the live
+        cell of a point being dragged (:meth:`set_live_cell`) comes first."""
+        live = self._live.get(point_id)
+        if live is not None and live.get("manikin") == manikin_id:
+            return live
         return self._cells.get((point_id, manikin_id))
+
+    def is_live(self, point_id: str, manikin_id: str) -> bool:
+        live = self._live.get(point_id)
+        return live is not None and live.get("manikin") == manikin_id
+
+    def set_live_cell(self, point_id: str, cell: dict | None) -> None:
+        """A cell computed during a drag (``core.live.LiveCell``), shown as current for its
+        point and manikin until the drag ends (``None``) or results arrive."""
+        if cell is None:
+            if self._live.pop(point_id, None) is None:
+                return
+        else:
+            self._live[point_id] = cell
+        self.changed.emit()
 
     def status(self, point_id: str, manikin_id: str) -> str | None:
         """``"ok"``, ``"warning"`` or ``"problem"``; None when there is no current result."""
@@ -158,7 +257,8 @@ class ResultsState(QObject):
         if self._results is None:
             return None
         out = dict.fromkeys(colours.SEVERITY_ORDER, 0)
-        for (p, m), cell in self._cells.items():
-            if not self.is_stale(p, m) and cell.get("status") in out:
-                out[cell["status"]] += 1
+        for p, m in self._cells:
+            status = self.status(p, m)  # a live cell (a drag) counts as it is now
+            if status in out:
+                out[status] += 1
         return out

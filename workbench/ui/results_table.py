@@ -36,6 +36,7 @@ from workbench.core.scene import Layout
 from workbench.render import colours
 from workbench.ui.palette import qcolor, severity_colour, text_colour
 from workbench.ui.results_state import ResultsState
+from workbench.ui.throttle import Throttle
 
 __all__ = ["MANIKIN_ID_ROLE", "POINT_ID_ROLE", "SEVERITY_RANK_ROLE", "ResultsModel",
            "ResultsTable"]
@@ -50,6 +51,10 @@ _STALE_TEXT = "stale"
 _NO_RESULT_TEXT = "-"
 
 _Index = QModelIndex | QPersistentModelIndex
+
+
+#: Milliseconds between redraws of the table while its cells keep changing.
+REFRESH_INTERVAL_MS = 100
 
 
 class ResultsModel(QAbstractTableModel):
@@ -69,7 +74,8 @@ class ResultsModel(QAbstractTableModel):
         self._points: tuple[str, ...] = ()
         self._manikins: tuple[str, ...] = ()
         self._connections: list[tuple] = []
-        state.changed.connect(self._reset)
+        self._redraw_throttle = Throttle(self._redraw, REFRESH_INTERVAL_MS, self)
+        state.changed.connect(self._refresh)
         self.set_layout(layout)
 
     def set_layout(self, layout: Layout) -> None:
@@ -88,7 +94,31 @@ class ResultsModel(QAbstractTableModel):
         self._connections.clear()
 
     def _on_layout_change(self, _item_id: str) -> None:
-        self._reset()
+        self._refresh()
+
+    def _refresh(self) -> None:
+        """Redraw the cells; a reset only when rows or columns come or go (a reset drops
+        the view's selection and scrolling, and costs a control's drag its frame rate).
+
+        Redraws come at most every :data:`REFRESH_INTERVAL_MS` (the sorted view re-sorts
+        at each one): a drag edits at every mouse move, a table is read at human speed.
+        """
+        if self._points != self._layout.point_ids or \
+                self._manikins != self._state.manikin_ids:
+            self._redraw_throttle.cancel()
+            self._reset()
+            return
+        self._redraw_throttle()
+
+    def _redraw(self) -> None:
+        if self._points != self._layout.point_ids or \
+                self._manikins != self._state.manikin_ids:
+            self._reset()
+            return
+        if self._points and self._manikins:
+            self.dataChanged.emit(self.index(0, 0),
+                                  self.index(len(self._points) - 1, len(self._manikins) - 1))
+            self.headerDataChanged.emit(Qt.Orientation.Vertical, 0, len(self._points) - 1)
 
     def _reset(self) -> None:
         self.beginResetModel()

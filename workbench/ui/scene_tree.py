@@ -111,10 +111,10 @@ class SceneTree(QTreeWidget):
         for signal, slot in ((ev.name, self._on_name_change),
                              (ev.part_added, self._on_parts_change),
                              (ev.part_removed, self._on_parts_change),
-                             (ev.part_changed, self._on_parts_change),
+                             (ev.part_changed, self._on_part_changed),
                              (ev.point_added, self._on_points_change),
                              (ev.point_removed, self._on_points_change),
-                             (ev.point_changed, self._on_points_change),
+                             (ev.point_changed, self._on_point_changed),
                              (ev.manikin_added, self._on_manikins_change),
                              (ev.manikin_removed, self._on_manikins_change),
                              (ev.manikin_changed, self._on_manikins_change)):
@@ -143,6 +143,29 @@ class SceneTree(QTreeWidget):
 
     def _on_points_change(self, _point_id: str) -> None:
         self._rebuild("point")
+
+    def _on_part_changed(self, part_id: str) -> None:
+        # An edit of one item updates its row in place (a drag edits at every mouse move).
+        item = self.item_for("part", part_id)
+        if item is None:
+            self._rebuild("part")
+            return
+        part = self._layout.part(part_id)
+        item.setText(0, part.name or part.id)
+
+    def _on_point_changed(self, point_id: str) -> None:
+        item = self.item_for("point", point_id)
+        point = self._layout.point(point_id)
+        if item is None or (point.left is None) != (item.childCount() == 1):
+            self._rebuild("point")
+            return
+        item.setText(0, point.label or point.id)
+        item.setText(1, f"{point.primitive.kind}, {point.grasp_mode.replace('_', ' ')} grip, "
+                        f"{_hand_text(point)}")
+        item.setToolTip(0, f"{point.id}: {describe_primitive(point.primitive)}")
+        item.child(0).setText(1, describe_primitive(point.primitive))
+        if point.left is not None:
+            item.child(1).setText(1, describe_primitive(point.left.primitive))
 
     def _on_manikins_change(self, _manikin_id: str) -> None:
         self._rebuild("manikin")

@@ -28,10 +28,10 @@ from PySide6.QtCore import QObject, Qt, QThread, Signal, Slot
 
 from workbench.core.analysis import analyze
 from workbench.core.scene import Layout
-from workbench.io.geometry import load_layout_geometry
+from workbench.io.geometry import GeometryCache
 from workbench.io.meshes import MeshError
 
-__all__ = ["AnalysisRunner", "AnalysisWorker"]
+__all__ = ["AnalysisRunner", "AnalysisWorker", "BackgroundCall"]
 
 log = logging.getLogger(__name__)
 
@@ -47,6 +47,8 @@ class _Job:
     layout_file: str | None
     geometry: dict | None  # from the runner's cache, or None to load
     collisions: bool
+    points: tuple[str, ...] | None = None  # analyse only these (an incremental run)
+    cache: GeometryCache | None = None  # where the meshes come from when loading
 
 
 class AnalysisWorker(QObject):
@@ -99,12 +101,13 @@ class AnalysisWorker(QObject):
         try:
             geometry = job.geometry
             if job.collisions and geometry is None and job.layout.parts:
-                geometry = load_layout_geometry(job.layout, progress=self._report("Meshes"))
+                cache = job.cache if job.cache is not None else GeometryCache()
+                geometry = cache.geometry(job.layout, progress=self._report("Meshes"))
                 loaded = (job.layout.parts, geometry)
             if self._cancel.is_set():
                 raise _Cancelled
             result = analyze(job.layout, geometry, progress=self._report("Analysis"),
-                             layout_file=job.layout_file)
+                             layout_file=job.layout_file, points=job.points)
             results = result.to_dict()
             self.done.emit(job.generation, results, loaded, time.perf_counter() - t0)
         except _Cancelled:
@@ -170,8 +173,9 @@ class AnalysisRunner(QObject):
     started = Signal()
     #: ``(done, total, message)`` of the current run.
     progress = Signal(int, int, str)
-    #: ``(results document, seconds, the layout as analysed)``: the current run finished.
-    finished = Signal(dict, float, object)
+    #: ``(results document, seconds, the layout as analysed, partial)``: the current run
+    #: finished; ``partial``: only some points were analysed (``start(points=...)``).
+    finished = Signal(dict, float, object, bool)
     #: ``(title, message)``: the current run failed.
     failed = Signal(str, str)
     #: The current run was cancelled (and no other is waiting).
@@ -185,6 +189,8 @@ class AnalysisRunner(QObject):
         self._worker: AnalysisWorker | None = None
         self._pending: tuple[Layout, str | None] | None = None
         self._geometry: tuple[tuple, dict] | None = None  # (parts, geometry)
+        # Meshes by file, so that a moved part is placed anew, not read again (io.geometry).
+        self.meshes = GeometryCache()
         self.geometry_loads = 0  # how many runs loaded the meshes (the tests read it)
         self._warming: threading.Thread | None = None
 
@@ -222,23 +228,34 @@ class AnalysisRunner(QObject):
         return self._thread is not None
 
     def forget_geometry(self) -> None:
-        """Drop the cached geometry (a mesh file changed on disk)."""
+        """Drop the cached geometry (another layout, or a mesh file changed on disk)."""
         self._geometry = None
+        self.meshes.clear()
 
-    def start(self, layout: Layout, layout_file: str | None = None) -> None:
-        """Analyse ``layout`` as it is now; a run already going is cancelled first."""
+    def geometry_for(self, layout: Layout) -> dict | None:
+        """The geometry the last run used, if it was for these very parts (else None)."""
+        if self._geometry is not None and self._geometry[0] == layout.parts:
+            return self._geometry[1]
+        return None
+
+    def start(self, layout: Layout, layout_file: str | None = None,
+              points: tuple[str, ...] | None = None) -> None:
+        """Analyse ``layout`` as it is now (only ``points``, when given: the caller merges
+        the cells with ``core.analysis.merge_results``); a run already going is cancelled
+        first, and a waiting one replaced."""
+        job = (layout.copy(), layout_file, None if points is None else tuple(points))
         if self.busy:
-            self._pending = (layout.copy(), layout_file)
+            self._pending = job
             self._worker.cancel()
             return
-        self._launch(layout.copy(), layout_file)
+        self._launch(*job)
 
-    def _launch(self, layout: Layout, layout_file: str | None) -> None:
+    def _launch(self, layout: Layout, layout_file: str | None,
+                points: tuple[str, ...] | None = None) -> None:
         self._generation += 1
-        geometry = None
-        if self._geometry is not None and self._geometry[0] == layout.parts:
-            geometry = self._geometry[1]
-        job = _Job(self._generation, layout, layout_file, geometry, self.collisions)
+        geometry = self.geometry_for(layout)
+        job = _Job(self._generation, layout, layout_file, geometry, self.collisions, points,
+                   self.meshes)
         thread = QThread(self)
         thread.setObjectName(f"analysis-{self._generation}")
         worker = AnalysisWorker(job)
@@ -296,7 +313,8 @@ class AnalysisRunner(QObject):
     def _on_done(self, generation: int, results: dict, loaded, seconds: float) -> None:
         self._keep_geometry(loaded)
         if self._current(generation):
-            self.finished.emit(results, seconds, self._worker.layout)
+            self.finished.emit(results, seconds, self._worker.layout,
+                               self._worker._job.points is not None)
 
     def _on_failed(self, generation: int, title: str, message: str) -> None:
         if self._current(generation):
@@ -310,9 +328,9 @@ class AnalysisRunner(QObject):
     def _on_thread_finished(self) -> None:
         self._release()
         if self._pending is not None:
-            layout, layout_file = self._pending
+            job = self._pending
             self._pending = None
-            self._launch(layout, layout_file)
+            self._launch(*job)
 
     def _release(self) -> None:
         if self._thread is None:
@@ -320,3 +338,47 @@ class AnalysisRunner(QObject):
         self._worker.deleteLater()
         self._thread.deleteLater()
         self._thread = self._worker = None
+
+
+class BackgroundCall(QObject):
+    """One function run in a Python thread, its outcome delivered on the GUI thread.
+
+    For short jobs that must not freeze the window (reading an imported mesh file): the
+    signals are emitted from the worker thread and, since this object lives in the GUI
+    thread, reach slots of GUI objects as queued calls. Keep a reference until
+    ``finished``.
+    """
+
+    #: The function's return value.
+    done = Signal(object)
+    #: A message for the user: a ``MeshError``'s text, or the type and text of a bug.
+    failed = Signal(str)
+    #: After ``done`` or ``failed``.
+    finished = Signal()
+
+    def __init__(self, fn, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self._fn = fn
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name="background-call", daemon=True)
+        self._thread.start()
+
+    def wait(self, timeout_s: float = 30.0) -> bool:
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+            return not self._thread.is_alive()
+        return True
+
+    def _run(self) -> None:
+        try:
+            result = self._fn()
+        except (MeshError, OSError, ValueError) as exc:
+            self.failed.emit(str(exc))
+        except Exception as exc:  # a bug: a message, not a dead thread nobody hears of
+            log.exception("a background job failed")
+            self.failed.emit(f"{type(exc).__name__}: {exc}")
+        else:
+            self.done.emit(result)
+        self.finished.emit()

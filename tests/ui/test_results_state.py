@@ -1,0 +1,79 @@
+"""What an edit makes stale, live cells during a drag, and the throttle of redraws."""
+
+from __future__ import annotations
+
+import numpy as np
+from gui_helpers import OPERATION_PANEL
+
+from workbench.core.scene import moved_control
+from workbench.io.geometry import load_layout_geometry
+from workbench.io.layout_file import load_layout
+from workbench.ui.results_state import ResultsState
+from workbench.ui.throttle import Throttle
+
+
+def _state(results, bounds=True):
+    layout = load_layout(OPERATION_PANEL)
+    geometry = load_layout_geometry(layout)
+
+    original = {p.id: p for p in layout.parts}
+
+    def part_bounds(part):  # the box of the part where it is now (moves are translations)
+        v = geometry[part.id][0]
+        shift = np.asarray(part.mesh.placement)[:3, 3] - np.asarray(
+            original[part.id].mesh.placement)[:3, 3]
+        return v.min(0) + shift, v.max(0) + shift
+
+    state = ResultsState(layout, part_bounds=part_bounds if bounds else None)
+    state.set_results(results, layout.copy())
+    return layout, state
+
+
+def _move(layout, part_id, t):
+    part, points = moved_control(layout, part_id, t)
+    layout.replace_part(part)
+    for p in points:
+        layout.replace_point(p)
+
+
+def test_moving_a_knob_makes_stale_only_the_cells_near_it(qapp, results):
+    layout, state = _state(results)
+    assert not state.any_stale
+    _move(layout, "knob_speed", [0.0, 0.0, 0.02])
+    stale = {(p, m) for p in layout.point_ids for m in layout.manikin_ids
+             if state.is_stale(p, m)}
+    assert {("knob_speed", m) for m in layout.manikin_ids} <= stale
+    assert 0 < len(stale) < 30
+    points, everything = state.to_recompute()
+    assert "knob_speed" in points and not everything
+
+
+def test_without_part_extents_a_moved_part_makes_everything_stale(qapp, results):
+    layout, state = _state(results, bounds=False)
+    _move(layout, "knob_speed", [0.0, 0.0, 0.02])
+    assert all(state.is_stale(p, m) for p in layout.point_ids for m in layout.manikin_ids)
+
+
+def test_a_live_cell_is_current_until_the_results_come(qapp, results):
+    layout, state = _state(results)
+    _move(layout, "knob_speed", [0.0, 0.0, 0.5])
+    assert state.status("knob_speed", "5F") is None  # stale
+    live = dict(state.cell("knob_speed", "5F"), status="problem")
+    state.set_live_cell("knob_speed", live)
+    assert state.status("knob_speed", "5F") == "problem"
+    assert state.status("knob_speed", "50M") is None
+    state.set_results(results)
+    assert state.cell("knob_speed", "5F") is not live
+
+
+def test_the_throttle_calls_at_once_then_once_at_the_end(qtbot):
+    calls = []
+    throttle = Throttle(lambda: calls.append(1), 50)
+    throttle()
+    assert calls == [1]
+    for _ in range(10):
+        throttle()
+    assert calls == [1]
+    qtbot.waitUntil(lambda: len(calls) == 2, timeout=1000)
+    qtbot.wait(120)
+    assert len(calls) == 2
