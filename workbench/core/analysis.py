@@ -16,7 +16,6 @@ product frame); :mod:`workbench.io` loads it. Results serialise to the JSON of
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -57,6 +56,7 @@ __all__ = [
     "RESULTS_FORMAT",
     "RESULTS_VERSION",
     "AnalysisResult",
+    "ArmSamples",
     "CellResult",
     "HandResult",
     "Resolved",
@@ -881,14 +881,53 @@ def stage_postures(layout: Layout, point_id: str, manikin_id: str, side: str | N
 AFFECTED_WITHIN_M = 0.25
 
 
-def _segment_box_distance(p0: np.ndarray, p1: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                          samples: int = 16) -> float:
-    """Distance (m) from the segment p0-p1 to the box [lo, hi], sampled along the segment
-    (exact enough at a few cm for a yes/no within :data:`AFFECTED_WITHIN_M`)."""
-    t = np.linspace(0.0, 1.0, samples)[:, None]
-    pts = p0 + t * (p1 - p0)
-    gap = np.maximum(np.maximum(lo - pts, pts - hi), 0.0)
-    return float(np.sqrt(np.min(np.sum(gap * gap, axis=1))))
+class ArmSamples:
+    """Points sampled along the arms of every cell of a results document, for asking which
+    cells a moved part can affect (:meth:`near`) at every mouse move of a drag: one
+    vectorised box test instead of a loop over cells.
+
+    The arm is sampled from the shoulder to the grasp (shoulder-elbow, elbow-wrist and
+    wrist-grasp segments) of every hand and alternative; a cell whose posture collides, or
+    whose hand was not evaluated, is always near (its search for a clear posture may go
+    anywhere).
+    """
+
+    def __init__(self, results: dict, samples: int = 16) -> None:
+        t = np.linspace(0.0, 1.0, samples)[None, :, None]
+        self.keys: list[tuple[str, str]] = []
+        self.always: list[tuple[str, str]] = []
+        points, owners = [], []
+        for cell in results.get("cells", []):
+            key = (cell["point"], cell["manikin"])
+            hands = list(cell.get("hands", [])) + list(cell.get("alternatives", []))
+            try:
+                if not hands or any(
+                        f.get("code") == "collision" and f.get("severity") == "problem"
+                        for h in hands for f in h.get("findings", [])):
+                    raise KeyError
+                joints = np.array([[h[k] for k in ("shoulder_mm", "elbow_mm", "wrist_mm",
+                                                   "grasp_mm")] for h in hands],
+                                  dtype=float) / 1000.0  # (hands, 4, 3)
+            except KeyError:
+                self.always.append(key)
+                continue
+            a, b = joints[:, :-1].reshape(-1, 1, 3), joints[:, 1:].reshape(-1, 1, 3)
+            pts = (a + t * (b - a)).reshape(-1, 3)
+            owners.append(np.full(len(pts), len(self.keys)))
+            points.append(pts)
+            self.keys.append(key)
+        self._points = np.concatenate(points) if points else np.zeros((0, 3))
+        self._owners = np.concatenate(owners) if owners else np.zeros(0, dtype=int)
+
+    def near(self, lo_m, hi_m, within_m: float = AFFECTED_WITHIN_M) -> list[tuple[str, str]]:
+        """The cells with an arm within ``within_m`` of the box [lo_m, hi_m] (metres,
+        product frame), and those always near; in results order, then the always-near."""
+        lo = np.asarray(lo_m, dtype=float).reshape(3)
+        hi = np.asarray(hi_m, dtype=float).reshape(3)
+        gap = np.maximum(np.maximum(lo - self._points, self._points - hi), 0.0)
+        hit = np.einsum("ij,ij->i", gap, gap) <= within_m * within_m
+        owners = np.unique(self._owners[hit])
+        return [self.keys[i] for i in owners] + list(self.always)
 
 
 def cells_near(results: dict, lo_m, hi_m, within_m: float = AFFECTED_WITHIN_M
@@ -899,29 +938,7 @@ def cells_near(results: dict, lo_m, hi_m, within_m: float = AFFECTED_WITHIN_M
     for a clear posture may go anywhere).
 
     What an edit that moves a part makes stale, instead of every cell: the checks measure
-    clearance only within 0.1 m, so an arm far from the part cannot feel it move.
+    clearance only within 0.1 m, so an arm far from the part cannot feel it move. For many
+    questions about one document, keep an :class:`ArmSamples`.
     """
-    lo = np.asarray(lo_m, dtype=float).reshape(3)
-    hi = np.asarray(hi_m, dtype=float).reshape(3)
-    out = []
-    for cell in results.get("cells", []):
-        hands = list(cell.get("hands", [])) + list(cell.get("alternatives", []))
-        near = False
-        for h in hands:
-            if any(f.get("code") == "collision" and f.get("severity") == "problem"
-                   for f in h.get("findings", [])):
-                near = True
-                break
-            try:
-                joints = [np.asarray(h[k], dtype=float) / 1000.0
-                          for k in ("shoulder_mm", "elbow_mm", "wrist_mm", "grasp_mm")]
-            except KeyError:  # a hand not evaluated: nothing to keep
-                near = True
-                break
-            if any(_segment_box_distance(a, b, lo, hi) <= within_m
-                   for a, b in itertools.pairwise(joints)):
-                near = True
-                break
-        if near or not hands:
-            out.append((cell["point"], cell["manikin"]))
-    return out
+    return ArmSamples(results).near(lo_m, hi_m, within_m)

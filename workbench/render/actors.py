@@ -252,7 +252,9 @@ def _capsule_arrays(p0: np.ndarray, p1: np.ndarray, r0: float, r1: float,
     rot = _frame_with_z(axis if length > 1e-12 else np.array([0.0, 0.0, 1.0]))
     # An arm's segments keep their lengths from frame to frame: the capsule is built once in
     # its own frame and only moved (a drag redraws the arm at every mouse move).
-    v, f, nrm = _capsule_local(round(length, 4), float(r0), float(r1), int(around), int(rings))
+    # Lengths to the millimetre (results positions are rounded to 0.1 mm, so a segment's
+    # length jitters by that much between postures; a millimetre is not seen).
+    v, f, nrm = _capsule_local(round(length, 3), float(r0), float(r1), int(around), int(rings))
     return v @ rot.T + p0, f, nrm @ rot.T
 
 

@@ -15,7 +15,7 @@ from collections.abc import Callable
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from workbench.core.analysis import cells_near
+from workbench.core.analysis import ArmSamples
 from workbench.core.scene import Layout, Part, default_manikins
 from workbench.render import colours
 
@@ -43,6 +43,7 @@ class ResultsState(QObject):
         self.part_bounds = part_bounds
         self._parts_seen: dict[str, Part] = {p.id: p for p in layout.parts}
         self._stale_cells: set[tuple[str, str]] = set()
+        self._arm_samples: ArmSamples | None = None
         self._results: dict | None = None
         self._cells: dict[tuple[str, str], dict] = {}
         self._stale_points: set[str] = set()
@@ -124,7 +125,9 @@ class ResultsState(QObject):
             hi = np.max([b[1] for b in boxes], axis=0)
             ids = {p.id for p in parts if p is not None}
             self._stale_points.update(p.id for p in self._layout.points if p.part in ids)
-            self._stale_cells.update(cells_near(self._results, lo, hi))
+            if self._arm_samples is None:  # once per results: a drag asks at every move
+                self._arm_samples = ArmSamples(self._results)
+            self._stale_cells.update(self._arm_samples.near(lo, hi))
         return (len(self._stale_points), len(self._stale_cells)) != before
 
     def to_recompute(self) -> tuple[tuple[str, ...], bool]:
@@ -165,6 +168,7 @@ class ResultsState(QObject):
         if results is not None and not isinstance(results, dict):
             raise ValueError(f"results: expected a results dict, got {type(results).__name__}")
         self._results = results
+        self._arm_samples = None
         self._live.clear()
         self._cells = {(c["point"], c["manikin"]): c
                        for c in (results or {}).get("cells", [])}
