@@ -261,3 +261,17 @@ def test_constraint_fills_the_engines_target():
         target = posture.Target(position=c.position, axis=c.axis,
                                 perpendicular_to=c.perpendicular_to)
         assert np.allclose(target.position, c.position)
+
+
+def test_a_tagged_knob_is_proposed_as_a_pinch_and_a_handle_as_a_power_grip():
+    from workbench.core.grasps import POWER_GRIP_MIN_LENGTH_M, suggested_mode
+    from workbench.core.primitives import Cylinder, Rod, Sphere
+
+    knob = Cylinder((0, 0, 0), (0, -1, 0), 0.02, 0.025)
+    handle = Cylinder((0, 0, 0), (0, 0, 1), 0.015, 0.12)
+    assert suggested_mode(knob) == "pad_to_pad"
+    assert suggested_mode(handle) == "cylindrical"
+    edge = Cylinder((0, 0, 0), (0, 0, 1), 0.02, POWER_GRIP_MIN_LENGTH_M)
+    assert suggested_mode(edge) == "cylindrical"
+    assert suggested_mode(Rod((0, 0, 0), (0, 0, 1), 0.004, 0.03)) == "pad_to_pad"
+    assert suggested_mode(Sphere((0, 0, 0), 0.02)) == "spherical"

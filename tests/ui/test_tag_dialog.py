@@ -91,7 +91,8 @@ def test_automatic_fit_is_the_knob_cylinder(dialog, layout):
 def test_defaults_of_the_new_point(dialog, layout):
     grasp = child(dialog, QComboBox, "tag_grasp_mode")
     assert [grasp.itemData(i) for i in range(grasp.count())] == list(COMPATIBLE_MODES["cylinder"])
-    assert grasp.currentData() == "cylindrical"
+    # the knob is 30 mm long: too short for a power grip, proposed as a pinch
+    assert grasp.currentData() == "pad_to_pad"
     assert child(dialog, QComboBox, "tag_hand").currentText() == "either"
     assert child(dialog, QLineEdit, "tag_label").text() == layout.part("knob_speed").name
     # "knob_speed" is taken by the sample's own point.
@@ -100,7 +101,7 @@ def test_defaults_of_the_new_point(dialog, layout):
     assert isinstance(point, InteractionPoint)
     assert point.part == "knob_speed" and point.id == "knob_speed_2"
     assert point.id not in layout.point_ids
-    assert point.grasp_mode == "cylindrical" and point.hand == "either"
+    assert point.grasp_mode == "pad_to_pad" and point.hand == "either"
     layout.add_point(point)  # the layout accepts it as it is
     assert ok_button(dialog).isEnabled()
 
@@ -113,7 +114,7 @@ def test_kind_sphere_refits(qtbot, dialog):
     assert isinstance(dialog.primitive(), Sphere)
     assert len(previews) == 1 and isinstance(previews[0], Sphere)
     grasp = child(dialog, QComboBox, "tag_grasp_mode")
-    assert grasp.currentData() == "spherical"
+    assert grasp.currentData() == "pad_to_pad"  # the pinch proposed for the knob suits a sphere
     assert child(dialog, QComboBox, "primitive_kind").currentData() == "sphere"
     assert "Sphere" in child(dialog, QLabel, "tag_fit_quality").text()
     kind.setCurrentIndex(kind.findData("push_point"))

@@ -5,6 +5,9 @@ edit."""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 from gui_helpers import OPERATION_PANEL, image_array, settle
@@ -228,20 +231,32 @@ def test_an_edit_recomputes_only_the_point_it_changed(make_window, qtbot, monkey
 def test_the_reach_envelope_toggles(make_window, qtbot):
     window = _analysed(make_window, qtbot)
     window.select_cell("knob_speed", "95M")
-    window.action_for["envelope"].trigger()
-    settle(qtbot)
     side = window.details.shown_hand["hand"]
-    assert window.viewport.scene.group("envelope", "95M", side)
+    window.action_for["envelope"].trigger()  # sampled in a worker thread, then drawn
+    qtbot.waitUntil(lambda: bool(window.viewport.scene.group("envelope", "95M", side)),
+                    timeout=60_000)
     window.action_for["envelope"].trigger()
     assert not window.viewport.scene.group("envelope", "95M", side)
 
 
+def test_switching_recompute_on_analyses_a_layout_never_analysed(make_window, qtbot):
+    window = make_window(OPERATION_PANEL)  # opened with the automatic analysis off
+    assert window.state.results is None
+    with qtbot.waitSignal(window.runner.finished, timeout=TIMEOUT_MS):
+        window.action_for["auto_analyse"].trigger()
+    assert window.auto_analyse and len(window.state.results["cells"]) == 30
+
+
 def test_the_window_with_a_posture_looks_right(make_window, qtbot, tmp_path):
+    """A picture of the whole window as the tests drive it (kept where
+    ``WORKBENCH_TEST_SCREENSHOTS`` names, to be looked at)."""
     window = _analysed(make_window, qtbot)
     window.select_cell("lever_feed", "50M")
     settle(qtbot, 100)
     image = window.grab_window_image()
-    picture = tmp_path / "window.png"
+    folder = Path(os.environ.get("WORKBENCH_TEST_SCREENSHOTS", tmp_path))
+    folder.mkdir(parents=True, exist_ok=True)
+    picture = folder / "window_lever_feed_50M.png"
     assert image.save(str(picture), "PNG")
     pixels = image_array(image)
     arm = np.array(colours.ARM_RGB) * 255.0

@@ -40,6 +40,7 @@ __all__ = [
     "grasp_constraint",
     "grasp_size_m",
     "hand2grasp",
+    "suggested_mode",
 ]
 
 #: The grasp modes, after the paper's examples (cylindrical, spherical and hook grips, and
@@ -180,6 +181,25 @@ def default_mode_for(primitive: Primitive) -> str:
     if not isinstance(primitive, Cylinder | Rod | Sphere | Box | PushPoint):
         raise ValueError(f"primitive: expected a workbench primitive, got {type(primitive)!r}")
     return primitive.default_grasp_mode
+
+
+#: A cylinder shorter than this (m) cannot take the four fingers of a power grip side by side:
+#: the 5th-percentile woman's hand breadth is 72 mm (ANSUR II), the fingers' part of it
+#: about 0.7 of that. A tagged knob shorter than this is proposed as a pinch (an
+#: engineering estimate, docs/sources.md).
+POWER_GRIP_MIN_LENGTH_M = 0.05
+
+
+def suggested_mode(primitive: Primitive) -> str:
+    """The grasp mode to propose for a freshly tagged control: the kind's default
+    (:func:`default_mode_for`), except that a cylinder too short for a power grip (a knob,
+    a dial: shorter than :data:`POWER_GRIP_MIN_LENGTH_M`) is pinched."""
+    mode = default_mode_for(primitive)
+    if isinstance(primitive, Cylinder) \
+            and primitive.length < POWER_GRIP_MIN_LENGTH_M \
+            and "pad_to_pad" in COMPATIBLE_MODES[primitive.kind]:
+        return "pad_to_pad"
+    return mode
 
 
 def grasp_size_m(primitive: Primitive, mode: str | None = None) -> float:

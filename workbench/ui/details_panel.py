@@ -100,6 +100,8 @@ class DetailsPanel(QScrollArea):
         body = QWidget()
         self.setWidget(body)
         box = QVBoxLayout(body)
+        # never squeezed below what it needs: the scroll area scrolls instead
+        box.setSizeConstraint(QVBoxLayout.SizeConstraint.SetMinimumSize)
         self.title = QLabel()
         self.title.setWordWrap(True)
         self.title.setTextFormat(Qt.TextFormat.PlainText)
@@ -130,6 +132,10 @@ class DetailsPanel(QScrollArea):
         self.stage_choice.setObjectName("stage_choice")
         self.stage_choice.setToolTip("Show the posture after each stage of the algorithm")
         self.stage_choice.currentIndexChanged.connect(self._on_stage_chosen)
+        for combo in (self.stage_choice, self.hand_choice):  # long titles: not a wide panel
+            combo.setSizeAdjustPolicy(
+                QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+            combo.setMinimumContentsLength(8)
         self.stage_prev = QToolButton()
         self.stage_prev.setObjectName("stage_prev")
         self.stage_prev.setArrowType(Qt.ArrowType.LeftArrow)

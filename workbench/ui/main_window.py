@@ -188,6 +188,7 @@ class MainWindow(QMainWindow):
         self.manikins = ManikinPanel(self.layout)
         self.runner = AnalysisRunner(self, collisions=collisions)
         self.selected_cell: tuple[str, str] | None = None
+        self._calls: set = set()  # background calls running (kept alive until they end)
         #: (point, manikin, side, layout items) -> stage postures of that cell's hand
         self._stage_cache: dict[tuple, list[dict]] = {}
         self._closed = False
@@ -224,6 +225,8 @@ class MainWindow(QMainWindow):
         self._recompute_timer.timeout.connect(self._recompute_stale)
         self.action_for["auto_analyse"].setChecked(auto_analyse)
         self.state.changed.connect(self._schedule_recompute)
+        # a layout never analysed has nothing stale: its edits ask for the first analysis
+        self.undo_stack.indexChanged.connect(lambda _i: self._schedule_recompute())
         self.autosaver = Autosaver(self._autosave_snapshot, self.settings, self) \
             if autosave else None
         self.setAcceptDrops(True)
@@ -297,12 +300,40 @@ class MainWindow(QMainWindow):
             self.select_cell(self.selected_cell[0], manikin_id)
 
     def set_reach_envelope(self, manikin_id: str, side: str, visible: bool) -> None:
-        """Show or hide a manikin's reach envelope (View; the manikin panel's box)."""
+        """Show or hide a manikin's reach envelope (View; the manikin panel's box).
+
+        The envelope is sampled (about a second, once per body) in a worker thread; it is
+        drawn when it is ready."""
+        from workbench.render.scene_view import cached_envelope
+        from workbench.ui.workers import BackgroundCall
+
+        try:
+            manikin = self.layout.manikin(manikin_id)
+        except KeyError as exc:
+            self.statusBar().showMessage(f"no reach envelope: {exc}", 8000)
+            return
+        if not visible:
+            self._show_envelope(manikin_id, side, False)
+            return
+        self.statusBar().showMessage(f"computing the reach envelope of {manikin_id}...")
+        call = BackgroundCall(lambda: cached_envelope(manikin.anthropometry, side), self)
+        call.done.connect(lambda _env: self._show_envelope(manikin_id, side, True))
+        call.failed.connect(lambda msg: self.statusBar().showMessage(
+            f"no reach envelope: {msg}", 8000))
+        self._calls.add(call)
+        call.finished.connect(lambda c=call: self._calls.discard(c))
+        call.start()
+
+    def _show_envelope(self, manikin_id: str, side: str, visible: bool) -> None:
+        if self._closed or manikin_id not in self.layout.manikin_ids:
+            return
         try:
             self.viewport.scene.set_reach_envelope(manikin_id, side, visible)
         except (KeyError, ValueError) as exc:
             self.statusBar().showMessage(f"no reach envelope: {exc}", 8000)
             return
+        if visible:
+            self.statusBar().showMessage(f"reach envelope of {manikin_id}, {side} hand", 8000)
         self.viewport.request_render()
 
     def _show_properties(self, kind: str | None, item_id: str | None) -> None:
@@ -642,8 +673,9 @@ class MainWindow(QMainWindow):
             self._schedule_recompute()
 
     def _schedule_recompute(self) -> None:
-        if self.auto_analyse and self.state.results is not None and self.state.any_stale \
-                and not self._closed:
+        if self._closed or not self.auto_analyse or not self.layout.points:
+            return
+        if self.state.results is None or self.state.any_stale:
             self._recompute_timer.start()
 
     def _recompute_stale(self) -> None:
@@ -806,6 +838,12 @@ class MainWindow(QMainWindow):
         dialog.setObjectName("tag_dialog")
         dialog.preview_changed.connect(self.viewport.show_preview)
         self.viewport.show_patch(part.id, patch if scope == "patch" else None)
+        from PySide6.QtWidgets import QRadioButton
+
+        patch_choice = dialog.findChild(QRadioButton, "tag_scope_patch")
+        if patch_choice is not None:
+            patch_choice.toggled.connect(
+                lambda on, pid=part.id: self.viewport.show_patch(pid, patch if on else None))
         self.viewport.show_preview(dialog.primitive())
         dialog.finished.connect(lambda result, d=dialog: self._on_tag_finished(d, result))
         self.tag_dialog = dialog
@@ -1139,9 +1177,8 @@ class MainWindow(QMainWindow):
         call = BackgroundCall(lambda: _read_meshes(paths, units), self)
         call.done.connect(self._on_meshes_read)
         call.failed.connect(self._on_meshes_failed)
-        self._imports = getattr(self, "_imports", set())
-        self._imports.add(call)
-        call.finished.connect(lambda c=call: self._imports.discard(c))
+        self._calls.add(call)
+        call.finished.connect(lambda c=call: self._calls.discard(c))
         call.start()
         return True
 

@@ -31,7 +31,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from workbench.core.grasps import COMPATIBLE_MODES, default_mode_for
+from workbench.core.grasps import COMPATIBLE_MODES, suggested_mode
 from workbench.core.primitives import PRIMITIVE_KINDS, FitResult, Primitive, fit_primitive
 from workbench.core.scene import HANDS, InteractionPoint, Layout
 from workbench.ui.primitive_editor import ERROR_STYLE, KIND_TITLES, PrimitiveEditor
@@ -249,7 +249,7 @@ class TagDialog(QDialog):
         """The modes that suit the kind; the current one kept if it suits, else the default."""
         previous = self.grasp_combo.currentData()
         modes = COMPATIBLE_MODES[prim.kind]
-        mode = previous if previous in modes else default_mode_for(prim)
+        mode = previous if previous in modes else suggested_mode(prim)
         blocker = self.grasp_combo.blockSignals(True)
         try:
             self.grasp_combo.clear()
