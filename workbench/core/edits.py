@@ -195,10 +195,13 @@ def _kind_of(item: Any) -> str:
     raise ValueError(f"not a layout item: {type(item).__name__}")
 
 
-def unique_id(wanted: str, taken: Iterable[str]) -> str:
-    """``wanted`` if free, else ``wanted_2``, ``wanted_3``... (ids shown in files and tables)."""
+def unique_id(wanted: str, taken: Iterable[str], fallback: str = "item") -> str:
+    """``wanted`` if free, else ``wanted_2``, ``wanted_3``... (ids shown in files and tables
+    and referred to by undo). Characters other than letters, digits and ``_-.`` become
+    ``_``; an empty ``wanted`` is ``fallback``."""
     taken = set(taken)
-    base = "".join(ch if ch.isalnum() or ch in "_-." else "_" for ch in wanted.strip()) or "item"
+    base = "".join(ch if ch.isalnum() or ch in "_-." else "_"
+                   for ch in wanted.strip()) or fallback
     if base not in taken:
         return base
     n = 2

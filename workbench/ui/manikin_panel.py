@@ -37,8 +37,9 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.core import anthropometry as anthro
+from workbench.core.edits import unique_id
 from workbench.core.scene import SIDES, Layout, ManikinPlacement
-from workbench.ui.primitive_editor import ERROR_STYLE, make_spin
+from workbench.ui.primitive_editor import ERROR_STYLE, ExactValues, VectorRow, make_spin
 
 __all__ = ["CustomManikinDialog", "ManikinEditor", "ManikinPanel", "unique_manikin_id"]
 
@@ -47,14 +48,8 @@ _RANGE_MM = 100000.0
 
 
 def unique_manikin_id(base: str, taken) -> str:
-    """``base`` if it is free, else ``base_2``, ``base_3``... (ids are what undo refers to)."""
-    taken = set(taken)
-    if base not in taken:
-        return base
-    n = 2
-    while f"{base}_{n}" in taken:
-        n += 1
-    return f"{base}_{n}"
+    """``base`` if it is free, else ``base_2``, ``base_3``... (``core.edits.unique_id``)."""
+    return unique_id(base, taken, fallback="manikin")
 
 
 def describe_anthropometry(a: anthro.Anthropometry) -> str:
@@ -87,7 +82,7 @@ class ManikinEditor(QWidget):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self._current: ManikinPlacement | None = None
-        self._exact: dict[QDoubleSpinBox, tuple[float, float]] = {}
+        self._exact = ExactValues()
         self._loading = False
         form = QFormLayout(self)
         form.setContentsMargins(0, 0, 0, 0)
@@ -100,17 +95,8 @@ class ManikinEditor(QWidget):
         self.posture_combo = QComboBox()
         self.posture_combo.setObjectName("manikin_posture")
         self.posture_combo.addItems(list(anthro.POSTURES))
-        row = QWidget()
-        box = QHBoxLayout(row)
-        box.setContentsMargins(0, 0, 0, 0)
-        box.setSpacing(4)
-        self.position_spins = []
-        for axis in ("x", "y", "z"):
-            spin = make_spin(-_RANGE_MM, _RANGE_MM, 1, 1.0, "", f"manikin_{axis}")
-            spin.setToolTip(axis)
-            spin.setMinimumWidth(60)
-            box.addWidget(spin, 1)
-            self.position_spins.append(spin)
+        row = VectorRow("manikin", -_RANGE_MM, _RANGE_MM, 1, 1.0)
+        self.position_spins = row.spins
         self.heading_spin = make_spin(-3600.0, 3600.0, 2, 5.0, " deg", "manikin_heading")
         self.heading_spin.setToolTip("Rotation about +z, counter-clockwise seen from above; "
                                      "0 faces +y (the product)")
@@ -157,14 +143,10 @@ class ManikinEditor(QWidget):
         return self._current
 
     def _load(self, spin: QDoubleSpinBox, exact: float, scale: float) -> None:
-        spin.setValue(exact * scale)
-        self._exact[spin] = (spin.value(), exact)
+        self._exact.load(spin, exact, scale)
 
     def _read(self, spin: QDoubleSpinBox, scale: float) -> float:
-        shown = self._exact.get(spin)
-        if shown is not None and spin.value() == shown[0]:
-            return shown[1]
-        return spin.value() / scale
+        return self._exact.read(spin, scale)
 
     def _set_error(self, message: str) -> None:
         self.error_label.setText(message)

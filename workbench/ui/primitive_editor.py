@@ -40,7 +40,9 @@ from workbench.core.primitives import (
 __all__ = [
     "EULER_SEQUENCE",
     "KIND_TITLES",
+    "ExactValues",
     "PrimitiveEditor",
+    "VectorRow",
     "convert_primitive",
     "make_spin",
 ]
@@ -151,8 +153,40 @@ def convert_primitive(prim: Primitive, kind: str) -> Primitive:
     return PushPoint(np.asarray(centre) + np.asarray(axis) * (length / 2.0), axis)
 
 
-class _VectorRow(QWidget):
-    """Three spin boxes in a row (x, y, z), named ``<prefix>_x`` etc."""
+class ExactValues:
+    """The model's exact values behind spin boxes that show them rounded.
+
+    A field the user has not changed reads back the exact value it was loaded with, so that
+    looking at an item in a form and editing another field never rounds it (a saved layout
+    keeps its numbers). Shared by every form of the window.
+    """
+
+    def __init__(self) -> None:
+        self._shown: dict[QDoubleSpinBox, tuple[float, float]] = {}
+
+    def clear(self) -> None:
+        self._shown.clear()
+
+    def load(self, spin: QDoubleSpinBox, exact: float, scale: float = 1.0) -> None:
+        """Show ``exact * scale`` in ``spin`` and remember ``exact`` behind it."""
+        spin.setValue(float(exact) * scale)
+        self._shown[spin] = (spin.value(), float(exact))
+
+    def read(self, spin: QDoubleSpinBox, scale: float = 1.0) -> float:
+        """The field in model units: the exact value if the user has not changed it."""
+        shown = self._shown.get(spin)
+        if shown is not None and spin.value() == shown[0]:
+            return shown[1]
+        return spin.value() / scale
+
+    def untouched(self, spins) -> bool:
+        """True when none of ``spins`` was changed since it was loaded."""
+        return all(s in self._shown and s.value() == self._shown[s][0] for s in spins)
+
+
+class VectorRow(QWidget):
+    """Three spin boxes in a row (x, y, z), named ``<prefix>_x`` etc. (``.spins``): a
+    position or a direction in every form of the window."""
 
     def __init__(self, prefix: str, minimum: float, maximum: float, decimals: int,
                  step: float, suffix: str = "") -> None:
@@ -207,7 +241,7 @@ class PrimitiveEditor(QWidget):
         super().__init__(parent)
         self._current: Primitive | None = None
         #: spin box -> (the value it showed, the exact value behind it in model units)
-        self._exact: dict[QDoubleSpinBox, tuple[float, float]] = {}
+        self._exact = ExactValues()
         self._loading = False
 
         self._form = form = QFormLayout(self)
@@ -217,12 +251,12 @@ class PrimitiveEditor(QWidget):
         for kind in PRIMITIVE_KINDS:
             self.kind_combo.addItem(KIND_TITLES[kind], kind)
         self.kind_combo.setEnabled(kind_editable)
-        self.centre_row = _VectorRow("primitive_centre", -_RANGE_MM, _RANGE_MM, 3, 0.1)
-        self.axis_row = _VectorRow("primitive_axis", -1000.0, 1000.0, 6, 0.1)
+        self.centre_row = VectorRow("primitive_centre", -_RANGE_MM, _RANGE_MM, 3, 0.1)
+        self.axis_row = VectorRow("primitive_axis", -1000.0, 1000.0, 6, 0.1)
         self.radius_spin = make_spin(0.0, _RANGE_MM, 3, 0.1, " mm", "primitive_radius")
         self.length_spin = make_spin(0.0, _RANGE_MM, 3, 0.1, " mm", "primitive_length")
-        self.size_row = _VectorRow("primitive_size", 0.0, _RANGE_MM, 3, 0.1)
-        self.rotation_row = _VectorRow("primitive_rotation", -360.0, 360.0, 3, 1.0)
+        self.size_row = VectorRow("primitive_size", 0.0, _RANGE_MM, 3, 0.1)
+        self.rotation_row = VectorRow("primitive_rotation", -360.0, 360.0, 3, 1.0)
         self.error_label = QLabel()
         self.error_label.setObjectName("primitive_error")
         self.error_label.setStyleSheet(ERROR_STYLE)
@@ -293,10 +327,9 @@ class PrimitiveEditor(QWidget):
             self._loading = False
 
     def _load(self, spin: QDoubleSpinBox, exact: float, scale: float) -> None:
-        spin.setValue(float(exact) * scale)
-        self._exact[spin] = (spin.value(), float(exact))
+        self._exact.load(spin, exact, scale)
 
-    def _load_vector(self, row: _VectorRow, values, scale: float) -> None:
+    def _load_vector(self, row: VectorRow, values, scale: float) -> None:
         for spin, value in zip(row.spins, np.asarray(values, dtype=float), strict=True):
             self._load(spin, value, scale)
 
@@ -319,17 +352,13 @@ class PrimitiveEditor(QWidget):
 
     # -- reading --------------------------------------------------------------------------
     def _read(self, spin: QDoubleSpinBox, scale: float) -> float:
-        """The field in model units: the exact value shown if the user has not changed it."""
-        shown = self._exact.get(spin)
-        if shown is not None and spin.value() == shown[0]:
-            return shown[1]
-        return spin.value() / scale
+        return self._exact.read(spin, scale)
 
-    def _read_vector(self, row: _VectorRow, scale: float) -> np.ndarray:
+    def _read_vector(self, row: VectorRow, scale: float) -> np.ndarray:
         return np.array([self._read(spin, scale) for spin in row.spins])
 
-    def _untouched(self, row: _VectorRow) -> bool:
-        return all(s in self._exact and s.value() == self._exact[s][0] for s in row.spins)
+    def _untouched(self, row: VectorRow) -> bool:
+        return self._exact.untouched(row.spins)
 
     def _read_direction(self, name: str) -> np.ndarray:
         if self._untouched(self.axis_row) and self._current is not None:

@@ -22,7 +22,6 @@ from PySide6.QtWidgets import (
     QComboBox,
     QDoubleSpinBox,
     QFormLayout,
-    QHBoxLayout,
     QLabel,
     QLineEdit,
     QPlainTextEdit,
@@ -36,7 +35,14 @@ from PySide6.QtWidgets import (
 from workbench.core.grasps import COMPATIBLE_MODES
 from workbench.core.scene import HANDS, TASK_KINDS, InteractionPoint, Layout, Part, Task
 from workbench.ui.manikin_panel import ManikinEditor
-from workbench.ui.primitive_editor import ERROR_STYLE, KIND_TITLES, PrimitiveEditor, make_spin
+from workbench.ui.primitive_editor import (
+    ERROR_STYLE,
+    KIND_TITLES,
+    ExactValues,
+    PrimitiveEditor,
+    VectorRow,
+    make_spin,
+)
 from workbench.ui.scene_tree import describe_primitive
 from workbench.ui.throttle import Throttle
 
@@ -132,7 +138,7 @@ class PropertiesPanel(QWidget):
         self._kind: str | None = None
         self._id: str | None = None
         self._loading = False
-        self._exact: dict[QDoubleSpinBox, tuple[float, float]] = {}
+        self._exact = ExactValues()
         self._parts_listed: tuple = ()
         # The form follows the model at most every 100 ms (a drag edits per mouse move).
         self._reload_throttle = Throttle(self._reload, 100, self)
@@ -259,17 +265,8 @@ class PropertiesPanel(QWidget):
         self.part_mesh_path = _read_only_line("part_mesh_path")
         self.part_units = _read_only_line("part_units")
         self.part_node = _read_only_line("part_node")
-        row = QWidget()
-        hbox = QHBoxLayout(row)
-        hbox.setContentsMargins(0, 0, 0, 0)
-        hbox.setSpacing(4)
-        self.part_offset = []
-        for axis in ("x", "y", "z"):
-            spin = make_spin(-_RANGE_MM, _RANGE_MM, 3, 0.1, "", f"part_offset_{axis}")
-            spin.setToolTip(axis)
-            spin.setMinimumWidth(60)
-            hbox.addWidget(spin, 1)
-            self.part_offset.append(spin)
+        row = VectorRow("part_offset", -_RANGE_MM, _RANGE_MM, 3, 0.1)
+        self.part_offset = row.spins
         self.part_delete = QPushButton("Delete part")
         self.part_delete.setObjectName("part_delete")
         form.addRow("Id:", self.part_id)
@@ -441,15 +438,10 @@ class PropertiesPanel(QWidget):
             self._loading = False
 
     def _load(self, spin: QDoubleSpinBox, exact: float, scale: float) -> None:
-        spin.setValue(exact * scale)
-        self._exact[spin] = (spin.value(), exact)
+        self._exact.load(spin, exact, scale)
 
     def _read(self, spin: QDoubleSpinBox, scale: float) -> float:
-        """The exact model value behind a field the user has not changed."""
-        shown = self._exact.get(spin)
-        if shown is not None and spin.value() == shown[0]:
-            return shown[1]
-        return spin.value() / scale
+        return self._exact.read(spin, scale)
 
     # -- points ---------------------------------------------------------------------------
     def _load_point(self, point: InteractionPoint) -> None:

@@ -12,8 +12,6 @@ A fit takes a fraction of a second on a knob-sized part, so it runs on the GUI t
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
@@ -31,6 +29,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from workbench.core.edits import unique_id
 from workbench.core.grasps import COMPATIBLE_MODES, suggested_mode
 from workbench.core.primitives import PRIMITIVE_KINDS, FitResult, Primitive, fit_primitive
 from workbench.core.scene import HANDS, InteractionPoint, Layout
@@ -40,15 +39,8 @@ __all__ = ["TagDialog", "unique_point_id"]
 
 
 def unique_point_id(base: str, taken) -> str:
-    """``base`` if no point has it, else ``base_2``, ``base_3``..."""
-    taken = set(taken)
-    base = re.sub(r"\s+", "_", base.strip()) or "point"
-    if base not in taken:
-        return base
-    n = 2
-    while f"{base}_{n}" in taken:
-        n += 1
-    return f"{base}_{n}"
+    """``base`` if no point has it, else ``base_2``, ``base_3``... (``core.edits.unique_id``)."""
+    return unique_id(base, taken, fallback="point")
 
 
 def describe_fit(result: FitResult) -> str:
