@@ -90,7 +90,7 @@ def test_the_gui_thread_stays_responsive_during_the_analysis(tmp_path):
     """A 10 ms timer keeps ticking all through an analysis: the window never freezes.
 
     Measured in the application run on its own (``responsiveness_probe.py``: see there why
-    not inside pytest), over an analysis of the operation panel four times over (about 2 s,
+    not inside pytest), over an analysis of the operation panel six times over (about 1.5 s,
     meshes included): a frozen window would show one gap as long as the run. The worker
     shares the GIL with the GUI thread, and compiled code (python-fcl's BVH builds, numba
     kernels) holds it for tens to a couple of hundred milliseconds at a time, so the timer
@@ -102,7 +102,7 @@ def test_the_gui_thread_stays_responsive_during_the_analysis(tmp_path):
 
     probe = Path(__file__).with_name("responsiveness_probe.py")
     done = subprocess.run([sys.executable, str(probe), str(OPERATION_PANEL),
-                           str(tmp_path / "settings"), "4"],
+                           str(tmp_path / "settings"), "6"],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     runs = json.loads(done.stdout.strip().splitlines()[-1])["runs"]

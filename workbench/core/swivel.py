@@ -21,7 +21,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit as _numba_njit
+
+
+def njit(**options):
+    """numba's ``njit`` with the GIL released inside the kernels (``nogil``): they touch no
+    Python object, and the GUI thread must run while an analysis is in its worker thread."""
+    return _numba_njit(nogil=True, **options)
 
 __all__ = [
     "solve_axis_batch",
