@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import textwrap
 from dataclasses import replace
 
 import numpy as np
@@ -218,3 +219,47 @@ def test_dropping_files_on_the_window(make_window, qtbot, monkeypatch):
     window.undo_stack.setClean()
     assert _drop(window, [OPERATION_PANEL])
     assert window.path == str(OPERATION_PANEL) and len(window.layout.points) == 10
+
+
+_CRASHING = textwrap.dedent("""
+    import os, sys
+    from dataclasses import replace
+    import numpy as np
+    from PySide6.QtWidgets import QApplication
+    app = QApplication(sys.argv[:1])
+    from workbench.app import configure_settings
+    configure_settings(sys.argv[2])
+    from workbench.ui.main_window import MainWindow
+    window = MainWindow(auto_analyse=False)
+    window.show()
+    assert window.open_file(sys.argv[1])
+    point = window.layout.point("knob_speed")
+    t = np.eye(4)
+    t[2, 3] = 0.123
+    window.replace_items("Move knob", [replace(point, primitive=point.primitive.transformed(t))])
+    assert window.autosaver.save_now()
+    print("AUTOSAVED", window.autosaver.path, flush=True)
+    os._exit(3)  # a crash: no close, no clean-up
+""")
+
+
+def test_a_real_crash_leaves_an_autosave_that_the_next_start_recovers(
+        make_window, settings_dir, monkeypatch, message_boxes, tmp_path):
+    import subprocess
+    import sys
+
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen",
+               VTK_DEFAULT_OPENGL_WINDOW="vtkOSOpenGLRenderWindow",
+               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    done = subprocess.run([sys.executable, "-c", _CRASHING, str(OPERATION_PANEL),
+                           str(settings_dir)], capture_output=True, text=True, timeout=300,
+                          env=env, cwd=tmp_path)
+    assert done.returncode == 3 and "AUTOSAVED" in done.stdout, done.stderr[-2000:]
+    window = make_window()
+    _answer(monkeypatch, message_boxes, Buttons.Yes)
+    assert window.offer_recovery()
+    message_boxes.pop()
+    expected = load_layout(OPERATION_PANEL).point("knob_speed").primitive.centre[2] + 0.123
+    assert window.layout.point("knob_speed").primitive.centre[2] == pytest.approx(expected)
+    assert window.modified and window.path == str(OPERATION_PANEL)
+    assert not list(settings_dir.rglob("*.autosave.session.json")), "recovered: removed"

@@ -264,3 +264,26 @@ def test_the_window_with_a_posture_looks_right(make_window, qtbot, tmp_path):
     inside = pixels[view.top():view.bottom(), view.left():view.right()]
     near_arm = np.linalg.norm(inside.astype(float) - arm, axis=2) < 40.0
     assert near_arm.sum() > 200, "the arm is drawn in the view"
+
+
+def test_moving_a_part_in_the_properties_panel_moves_its_control_as_one_step(
+        make_window, qtbot):
+    from PySide6.QtWidgets import QDoubleSpinBox
+
+    window = make_window(OPERATION_PANEL)
+    before = window.layout.copy()
+    window.tree.select("part", "knob_speed")
+    window._on_tree_selected("part", "knob_speed")
+    z = window.properties.findChild(QDoubleSpinBox, "part_offset_z")
+    z.setFocus()
+    z.selectAll()
+    qtbot.keyClicks(z, str(z.value() + 100.0))
+    qtbot.keyClick(z, Qt.Key.Key_Return)
+    moved = window.layout.point("knob_speed").primitive.centre
+    assert moved[2] == pytest.approx(before.point("knob_speed").primitive.centre[2] + 0.1)
+    placement = np.asarray(window.layout.part("knob_speed").mesh.placement)
+    assert placement[2, 3] == pytest.approx(
+        np.asarray(before.part("knob_speed").mesh.placement)[2, 3] + 0.1)
+    assert window.undo_stack.count() == 1
+    window.undo_stack.undo()
+    assert window.layout == before
