@@ -146,3 +146,18 @@ def test_side_patch_fits_the_knob_cylinder(knob):
     np.testing.assert_allclose(cyl.centre, (0.1, 0.4, 1.2), atol=3e-4)
     assert cyl.length == pytest.approx(HEIGHT_M, abs=5e-4)
     assert fit.rms_m < 2e-4
+
+
+def test_a_push_point_fitted_to_a_large_face_goes_where_it_was_clicked():
+    from workbench.core.patches import anchored
+    from workbench.core.primitives import Cylinder, PushPoint
+
+    plane = PushPoint((0.0, 0.0, 1.0), (0.0, -1.0, 0.0))  # a cabinet front, centroid
+    click = (0.3, 0.002, 0.8)  # on the face, a little off it
+    p = anchored(plane, click)
+    np.testing.assert_allclose(p.position, (0.3, 0.0, 0.8), atol=1e-12)
+    np.testing.assert_allclose(p.normal, plane.normal)
+    cyl = Cylinder((0, 0, 0), (0, 0, 1), 0.02, 0.1)
+    assert anchored(cyl, click) is cyl
+    with pytest.raises(ValueError, match="anchor_m"):
+        anchored(plane, (0.0, np.nan, 0.0))

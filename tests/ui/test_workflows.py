@@ -287,3 +287,24 @@ def test_moving_a_part_in_the_properties_panel_moves_its_control_as_one_step(
     assert window.undo_stack.count() == 1
     window.undo_stack.undo()
     assert window.layout == before
+
+
+def test_tagging_a_spot_on_the_cabinet_proposes_a_push_point_there(make_window, qtbot):
+    from workbench.core.primitives import PushPoint
+
+    window = make_window(OPERATION_PANEL)
+    _front(window, qtbot)
+    window.set_mode("tag")
+    vp = window.viewport
+    spot = (0.35, 0.0, 0.8)  # the cabinet's front face, away from the controls
+    _click(qtbot, vp.interactor, vp.widget_position(spot))
+    dialog = window.tag_dialog
+    assert dialog is not None and dialog.scope() == "patch"  # a large part: a patch
+    proposed = dialog.primitive()
+    assert isinstance(proposed, PushPoint)
+    np.testing.assert_allclose(proposed.normal, (0.0, -1.0, 0.0), atol=1e-6)
+    np.testing.assert_allclose(proposed.position, spot, atol=0.01)
+    assert window.viewport.scene.patch_highlight is not None
+    dialog.reject()
+    settle(qtbot)
+    assert window.tag_dialog is None and not window.modified

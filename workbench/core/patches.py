@@ -21,6 +21,7 @@ __all__ = [
     "CONTROL_MAX_DIAGONAL_M",
     "DEFAULT_MAX_BEND_DEG",
     "PICK_SCOPES",
+    "anchored",
     "default_scope",
     "face_adjacency",
     "face_normals",
@@ -215,3 +216,29 @@ def default_scope(vertices) -> str:
         raise ValueError("vertices: must be finite")
     diagonal = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
     return "part" if diagonal < CONTROL_MAX_DIAGONAL_M else "patch"
+
+
+def anchored(primitive, anchor_m):
+    """A primitive fitted to a patch, put where the person clicked when its kind has no
+    place of its own: a push point fitted to a flat patch sits at the patch's centroid,
+    which on a large face (a button on a cabinet's front) is nowhere near the click; it
+    moves to the click projected onto the fitted plane. Other kinds (a cylinder, a sphere,
+    a box) are located by their own surface and come back unchanged.
+
+    Parameters
+    ----------
+    primitive : Primitive
+    anchor_m : (3,) float
+        The picked position, metres, product frame.
+    """
+    from workbench.core.primitives import PushPoint
+
+    a = np.asarray(anchor_m, dtype=float).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"anchor_m: expected 3 finite numbers, got {anchor_m!r}")
+    if not isinstance(primitive, PushPoint):
+        return primitive
+    n = np.asarray(primitive.normal, dtype=float)
+    p0 = np.asarray(primitive.position, dtype=float)
+    return PushPoint(a - float(np.dot(a - p0, n)) * n, n)
+

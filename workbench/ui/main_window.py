@@ -834,7 +834,8 @@ class MainWindow(QMainWindow):
         vertices, faces = self.viewport.meshes.arrays(part)
         patch = grow_patch(vertices, faces, pick.face_id)
         scope = default_scope(vertices)
-        dialog = TagDialog(self.layout, part.id, vertices, faces, patch, scope, self)
+        dialog = TagDialog(self.layout, part.id, vertices, faces, patch, scope, self,
+                           anchor=pick.position)
         dialog.setObjectName("tag_dialog")
         dialog.preview_changed.connect(self.viewport.show_preview)
         self.viewport.show_patch(part.id, patch if scope == "patch" else None)

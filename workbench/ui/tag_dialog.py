@@ -31,6 +31,7 @@ from PySide6.QtWidgets import (
 
 from workbench.core.edits import unique_id
 from workbench.core.grasps import COMPATIBLE_MODES, suggested_mode
+from workbench.core.patches import anchored
 from workbench.core.primitives import PRIMITIVE_KINDS, FitResult, Primitive, fit_primitive
 from workbench.core.scene import HANDS, InteractionPoint, Layout
 from workbench.ui.primitive_editor import ERROR_STYLE, KIND_TITLES, PrimitiveEditor
@@ -68,6 +69,9 @@ class TagDialog(QDialog):
     scope : {"part", "patch"}
         What is fitted first.
     parent : QWidget, optional
+    anchor : (3,) float, optional
+        Where the part was clicked (metres, product frame): a push point fitted to a patch
+        is put there (``core.patches.anchored``), not at the patch's centroid.
 
     Signals
     -------
@@ -89,8 +93,11 @@ class TagDialog(QDialog):
     preview_changed = Signal(object)
 
     def __init__(self, layout: Layout, part_id: str, vertices, faces, face_ids_patch=None,
-                 scope: str = "part", parent: QWidget | None = None) -> None:
+                 scope: str = "part", parent: QWidget | None = None, *,
+                 anchor=None) -> None:
         super().__init__(parent)
+        #: Where the part was clicked (metres): a push point fitted to a patch goes there.
+        self._anchor = None if anchor is None else np.asarray(anchor, dtype=float)
         if scope not in ("part", "patch"):
             raise ValueError(f"scope: must be 'part' or 'patch', got {scope!r}")
         self._layout = layout
@@ -219,6 +226,8 @@ class TagDialog(QDialog):
         face_ids = self._patch if self.scope() == "patch" else None
         try:
             prim, self._fit = fit_primitive(self._vertices, self._faces, face_ids, kind)
+            if face_ids is not None and self._anchor is not None:
+                prim = anchored(prim, self._anchor)
         except ValueError as exc:
             self._fit = None
             self.editor.set_primitive(None)
