@@ -24,6 +24,7 @@ from PySide6.QtWidgets import (
     QDialogButtonBox,
     QDoubleSpinBox,
     QFormLayout,
+    QGridLayout,
     QHBoxLayout,
     QLabel,
     QLineEdit,
@@ -31,6 +32,7 @@ from PySide6.QtWidgets import (
     QListWidgetItem,
     QMenu,
     QPushButton,
+    QSizePolicy,
     QToolButton,
     QVBoxLayout,
     QWidget,
@@ -307,7 +309,7 @@ class ManikinPanel(QWidget):
         self.list = QListWidget()
         self.list.setObjectName("manikin_list")
         outer.addWidget(self.list, 1)
-        buttons = QHBoxLayout()
+        buttons = QGridLayout()
         self.add_preset_button = QToolButton()
         self.add_preset_button.setObjectName("manikin_add_preset")
         self.add_preset_button.setText("Add preset...")
@@ -327,10 +329,11 @@ class ManikinPanel(QWidget):
         self.duplicate_button.setObjectName("manikin_duplicate")
         self.remove_button = QPushButton("Remove")
         self.remove_button.setObjectName("manikin_remove")
-        for b in (self.add_preset_button, self.add_custom_button, self.duplicate_button,
-                  self.remove_button):
-            buttons.addWidget(b)
-        buttons.addStretch(1)
+        # two rows of two: the panel shares a narrow dock with the scene tree
+        for i, b in enumerate((self.add_preset_button, self.add_custom_button,
+                               self.duplicate_button, self.remove_button)):
+            b.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
+            buttons.addWidget(b, i // 2, i % 2)
         outer.addLayout(buttons)
         self.editor = ManikinEditor()
         self.editor.setObjectName("manikin_editor")

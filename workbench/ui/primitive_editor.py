@@ -198,7 +198,7 @@ class VectorRow(QWidget):
                       for a in _AXES]
         for axis, spin in zip(_AXES, self.spins, strict=True):
             spin.setToolTip(axis)
-            spin.setMinimumWidth(60)
+            spin.setMinimumWidth(48)
             box.addWidget(spin, 1)
 
 
