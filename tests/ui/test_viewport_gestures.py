@@ -219,3 +219,25 @@ def test_preview_and_patch(viewport, qtbot):
     viewport.show_preview(None)
     viewport.show_patch(None)
     assert viewport.scene.group("preview") == () and viewport.scene.group("patch") == ()
+
+
+def test_shift_keeps_a_drag_along_one_product_axis(viewport, qtbot):
+    """In the iso view a diagonal mouse move drags across two or three product axes; with
+    Shift held it moves the control along the one the mouse moved most along."""
+    viewport.view("iso")
+    viewport.render_now()
+    viewport.set_mode("move")
+    rec = Recorder(viewport)
+    at = viewport.widget_position(viewport.scene.marker_position("knob_speed"))
+    shift = Qt.KeyboardModifier.ShiftModifier
+    qtbot.mousePress(viewport.interactor, Qt.MouseButton.LeftButton, pos=at)
+    for i in range(1, 6):
+        qtbot.mouseMove(viewport.interactor, pos=at + QPoint(6 * i, -8 * i))
+    free = np.asarray(rec.of("point_dragged")[-1][1])
+    assert np.count_nonzero(np.abs(free) > 1e-6) >= 2  # unconstrained: several axes
+    qtbot.mouseRelease(viewport.interactor, Qt.MouseButton.LeftButton, shift,
+                       pos=at + QPoint(30, -40))
+    final = np.asarray(rec.of("point_drag_finished")[0][1])
+    assert np.count_nonzero(np.abs(final) > 1e-9) == 1
+    k = int(np.argmax(np.abs(free)))
+    assert final[k] == pytest.approx(free[k], rel=0.3)

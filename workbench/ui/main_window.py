@@ -788,7 +788,7 @@ class MainWindow(QMainWindow):
     def _on_mode_changed(self, mode: str) -> None:
         self.action_for[f"mode_{mode}"].setChecked(True)
         hints = {"navigate": "", "tag": "Tag: click a control's part in the view",
-                 "move": "Move: drag a point's marker; Esc cancels"}
+                 "move": "Move: drag a point's marker (Shift: along one axis); Esc cancels"}
         if hints[mode]:
             self.statusBar().showMessage(hints[mode], 10000)
 

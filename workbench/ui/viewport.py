@@ -424,11 +424,19 @@ class Viewport(QWidget):
         else:
             self.interactor.unsetCursor()
 
-    def _drag_translation(self, d: _Drag, pos) -> np.ndarray:
+    def _drag_translation(self, d: _Drag, pos, modifiers=None) -> np.ndarray:
         hit = self.scene.display_to_world_on_plane(*self.to_display(pos), d.anchor, d.normal)
         if hit is None:  # the ray grazes the plane: keep the last translation
             return np.zeros(3) if d.translation is None else d.translation
-        return hit - d.start
+        t = hit - d.start
+        if modifiers is not None and modifiers & Qt.KeyboardModifier.ShiftModifier:
+            # Shift: along the product axis the mouse moves most along (as in CAD tools), so
+            # a control can be raised without drifting sideways or into the panel
+            k = int(np.argmax(np.abs(t)))
+            axis_only = np.zeros(3)
+            axis_only[k] = t[k]
+            return axis_only
+        return t
 
     # The handlers below are called by _Interactor with each Qt event before VTK sees it;
     # True means the gesture took the event (VTK never gets it).
@@ -473,7 +481,7 @@ class Viewport(QWidget):
                 return True
         # one signal per move event, delivered now (the receiver takes 1-3 ms): nothing is
         # queued, so the point never lags behind the mouse by more than one event
-        d.translation = self._drag_translation(d, xy)
+        d.translation = self._drag_translation(d, xy, ev.modifiers())
         self.point_dragged.emit(d.point_id, d.translation.copy())
         return True
 
@@ -489,7 +497,8 @@ class Viewport(QWidget):
         if d.cancelled:
             return True
         if d.started:
-            self.point_drag_finished.emit(d.point_id, self._drag_translation(d, ev.position()))
+            self.point_drag_finished.emit(d.point_id, self._drag_translation(
+                d, ev.position(), ev.modifiers()))
         else:  # the press never moved far: a click on the marker
             self.point_clicked.emit(d.point_id)
         return True
