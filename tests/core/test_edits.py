@@ -98,3 +98,19 @@ def test_unique_ids():
     assert edits.unique_id("knob", ["knob"]) == "knob_2"
     assert edits.unique_id("knob", ["knob", "knob_2"]) == "knob_3"
     assert edits.unique_id("Door handle (left)", []) == "Door_handle__left_"
+
+
+def test_a_view_connects_and_disconnects_its_handlers_together(layout):
+    from workbench.core.scene import connect_all, disconnect_all
+
+    heard = []
+    ev = layout.events
+    connections = connect_all([(ev.point_changed, heard.append),
+                               (ev.point_removed, heard.append)])
+    apply_changes(layout, edits.remove_changes(layout, "point", "knob_high"))
+    assert heard == ["knob_high"]
+    disconnect_all(connections)
+    assert connections == []
+    apply_changes(layout, edits.remove_changes(layout, "point", "knob_speed"))
+    assert heard == ["knob_high"]
+    disconnect_all(connections)  # again: harmless

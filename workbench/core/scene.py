@@ -50,7 +50,9 @@ __all__ = [
     "MeshRef",
     "Part",
     "Task",
+    "connect_all",
     "default_manikins",
+    "disconnect_all",
     "moved_control",
     "moved_point",
 ]
@@ -662,6 +664,23 @@ class LayoutEvents(SignalGroup):
     manikin_added = Signal(str)
     manikin_removed = Signal(str)
     manikin_changed = Signal(str)
+
+
+
+def connect_all(pairs) -> list[tuple]:
+    """Connect ``(signal, slot)`` pairs (a view following a layout's events) and return
+    them, for :func:`disconnect_all` when the view stops following."""
+    pairs = list(pairs)
+    for signal, slot in pairs:
+        signal.connect(slot)
+    return pairs
+
+
+def disconnect_all(connections: list) -> None:
+    """Undo :func:`connect_all` (the list is emptied: calling it again is harmless)."""
+    for signal, slot in connections:
+        signal.disconnect(slot)
+    connections.clear()
 
 
 def _check_items(items: Iterable[Any], cls: type, what: str) -> list:

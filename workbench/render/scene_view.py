@@ -54,7 +54,13 @@ from workbench.core import grasps
 from workbench.core.arm import JOINT_NAMES, Arm
 from workbench.core.kinematics import forward
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
-from workbench.core.scene import InteractionPoint, Layout, ManikinPlacement
+from workbench.core.scene import (
+    InteractionPoint,
+    Layout,
+    ManikinPlacement,
+    connect_all,
+    disconnect_all,
+)
 from workbench.render import actors, cameras, colours
 from workbench.render.envelope import ReachEnvelope, reach_envelope
 
@@ -391,17 +397,15 @@ class SceneView:
             self._build_point(point.id)
         if subscribe:
             ev = layout.events
-            for signal, slot in ((ev.part_added, self._on_part_added),
-                                 (ev.part_removed, self._on_part_removed),
-                                 (ev.part_changed, self._on_part_changed),
-                                 (ev.point_added, self._on_point_added),
-                                 (ev.point_removed, self._on_point_removed),
-                                 (ev.point_changed, self._on_point_changed),
-                                 (ev.manikin_added, self._on_manikin_added),
-                                 (ev.manikin_removed, self._on_manikin_removed),
-                                 (ev.manikin_changed, self._on_manikin_changed)):
-                signal.connect(slot)
-                self._connections.append((signal, slot))
+            self._connections += connect_all(((ev.part_added, self._on_part_added),
+                                              (ev.part_removed, self._on_part_removed),
+                                              (ev.part_changed, self._on_part_changed),
+                                              (ev.point_added, self._on_point_added),
+                                              (ev.point_removed, self._on_point_removed),
+                                              (ev.point_changed, self._on_point_changed),
+                                              (ev.manikin_added, self._on_manikin_added),
+                                              (ev.manikin_removed, self._on_manikin_removed),
+                                              (ev.manikin_changed, self._on_manikin_changed)))
 
     # -- groups -----------------------------------------------------------------------------
     def _set_group(self, key: tuple, props: list[vtkProp]) -> None:
@@ -1118,9 +1122,7 @@ class SceneView:
         """Disconnect from the layout and take every actor out of the renderer."""
         if self._closed:
             return
-        for signal, slot in self._connections:
-            signal.disconnect(slot)
-        self._connections.clear()
+        disconnect_all(self._connections)
         for key in list(self._groups):
             self._remove_group(key)
         self._preview = None

@@ -40,7 +40,7 @@ from PySide6.QtWidgets import (
 
 from workbench.core import anthropometry as anthro
 from workbench.core.edits import unique_id
-from workbench.core.scene import SIDES, Layout, ManikinPlacement
+from workbench.core.scene import SIDES, Layout, ManikinPlacement, connect_all, disconnect_all
 from workbench.ui.primitive_editor import ERROR_STYLE, ExactValues, VectorRow, make_spin
 
 __all__ = ["CustomManikinDialog", "ManikinEditor", "ManikinPanel", "unique_manikin_id"]
@@ -375,11 +375,9 @@ class ManikinPanel(QWidget):
         self._pending_select = None
         if layout is not None:
             ev = layout.events
-            for signal, slot in ((ev.manikin_added, self._on_added),
-                                 (ev.manikin_removed, self._on_removed),
-                                 (ev.manikin_changed, self._on_changed)):
-                signal.connect(slot)
-                self._connections.append((signal, slot))
+            self._connections += connect_all(((ev.manikin_added, self._on_added),
+                                              (ev.manikin_removed, self._on_removed),
+                                              (ev.manikin_changed, self._on_changed)))
         self._rebuild(keep=None)
 
     def close_model(self) -> None:
@@ -387,9 +385,7 @@ class ManikinPanel(QWidget):
         self._disconnect()
 
     def _disconnect(self) -> None:
-        for signal, slot in self._connections:
-            signal.disconnect(slot)
-        self._connections.clear()
+        disconnect_all(self._connections)
 
     def _on_added(self, manikin_id: str) -> None:
         keep = self.selected_id()

@@ -33,7 +33,16 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.core.grasps import COMPATIBLE_MODES
-from workbench.core.scene import HANDS, TASK_KINDS, InteractionPoint, Layout, Part, Task
+from workbench.core.scene import (
+    HANDS,
+    TASK_KINDS,
+    InteractionPoint,
+    Layout,
+    Part,
+    Task,
+    connect_all,
+    disconnect_all,
+)
 from workbench.ui.manikin_panel import ManikinEditor
 from workbench.ui.primitive_editor import (
     ERROR_STYLE,
@@ -314,17 +323,15 @@ class PropertiesPanel(QWidget):
         self._layout = layout
         if layout is not None:
             ev = layout.events
-            for signal, slot in ((ev.name, self._on_layout_text),
-                                 (ev.description, self._on_layout_text),
-                                 (ev.point_changed, self._on_point_changed),
-                                 (ev.point_removed, self._on_point_removed),
-                                 (ev.part_added, self._on_parts_changed),
-                                 (ev.part_changed, self._on_part_changed),
-                                 (ev.part_removed, self._on_part_removed),
-                                 (ev.manikin_changed, self._on_manikin_changed),
-                                 (ev.manikin_removed, self._on_manikin_removed)):
-                signal.connect(slot)
-                self._connections.append((signal, slot))
+            self._connections += connect_all(((ev.name, self._on_layout_text),
+                                              (ev.description, self._on_layout_text),
+                                              (ev.point_changed, self._on_point_changed),
+                                              (ev.point_removed, self._on_point_removed),
+                                              (ev.part_added, self._on_parts_changed),
+                                              (ev.part_changed, self._on_part_changed),
+                                              (ev.part_removed, self._on_part_removed),
+                                              (ev.manikin_changed, self._on_manikin_changed),
+                                              (ev.manikin_removed, self._on_manikin_removed)))
         self._show_empty()
 
     def close_model(self) -> None:
@@ -332,9 +339,7 @@ class PropertiesPanel(QWidget):
         self._disconnect()
 
     def _disconnect(self) -> None:
-        for signal, slot in self._connections:
-            signal.disconnect(slot)
-        self._connections.clear()
+        disconnect_all(self._connections)
 
     def _on_layout_text(self, _text: str) -> None:
         if self._kind == "layout":

@@ -16,7 +16,7 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from workbench.core.analysis import ArmSamples
-from workbench.core.scene import Layout, Part, default_manikins
+from workbench.core.scene import Layout, Part, connect_all, default_manikins, disconnect_all
 from workbench.render import colours
 
 __all__ = ["ResultsState"]
@@ -59,22 +59,18 @@ class ResultsState(QObject):
 
     def _connect(self) -> None:
         ev = self._layout.events
-        for signal, slot in ((ev.point_changed, self._on_point_changed),
-                             (ev.point_removed, self._on_point_changed),
-                             (ev.point_added, self._on_point_changed),
-                             (ev.manikin_changed, self._on_manikin_changed),
-                             (ev.manikin_removed, self._on_manikin_changed),
-                             (ev.manikin_added, self._on_manikin_changed),
-                             (ev.part_added, self._on_part_changed),
-                             (ev.part_changed, self._on_part_changed),
-                             (ev.part_removed, self._on_part_changed)):
-            signal.connect(slot)
-            self._connections.append((signal, slot))
+        self._connections += connect_all(((ev.point_changed, self._on_point_changed),
+                                          (ev.point_removed, self._on_point_changed),
+                                          (ev.point_added, self._on_point_changed),
+                                          (ev.manikin_changed, self._on_manikin_changed),
+                                          (ev.manikin_removed, self._on_manikin_changed),
+                                          (ev.manikin_added, self._on_manikin_changed),
+                                          (ev.part_added, self._on_part_changed),
+                                          (ev.part_changed, self._on_part_changed),
+                                          (ev.part_removed, self._on_part_changed)))
 
     def _disconnect(self) -> None:
-        for signal, slot in self._connections:
-            signal.disconnect(slot)
-        self._connections.clear()
+        disconnect_all(self._connections)
 
     def set_layout(self, layout: Layout, results: dict | None = None) -> None:
         """Follow another layout, with its results (or none)."""

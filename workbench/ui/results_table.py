@@ -32,7 +32,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from workbench.core.scene import Layout
+from workbench.core.scene import Layout, connect_all, disconnect_all
 from workbench.render import colours
 from workbench.ui.palette import qcolor, severity_colour, text_colour
 from workbench.ui.results_state import ResultsState
@@ -82,16 +82,14 @@ class ResultsModel(QAbstractTableModel):
         self.close_model()
         self._layout = layout
         ev = layout.events
-        for signal in (ev.point_added, ev.point_removed, ev.point_changed, ev.manikin_added,
-                       ev.manikin_removed, ev.manikin_changed):
-            signal.connect(self._on_layout_change)
-            self._connections.append((signal, self._on_layout_change))
+        self._connections += connect_all(
+            (signal, self._on_layout_change)
+            for signal in (ev.point_added, ev.point_removed, ev.point_changed,
+                           ev.manikin_added, ev.manikin_removed, ev.manikin_changed))
         self._reset()
 
     def close_model(self) -> None:
-        for signal, slot in self._connections:
-            signal.disconnect(slot)
-        self._connections.clear()
+        disconnect_all(self._connections)
 
     def _on_layout_change(self, _item_id: str) -> None:
         self._refresh()

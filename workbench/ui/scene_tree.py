@@ -13,7 +13,13 @@ from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QAbstractItemView, QTreeWidget, QTreeWidgetItem, QWidget
 
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
-from workbench.core.scene import InteractionPoint, Layout, ManikinPlacement
+from workbench.core.scene import (
+    InteractionPoint,
+    Layout,
+    ManikinPlacement,
+    connect_all,
+    disconnect_all,
+)
 from workbench.ui.palette import status_icon
 from workbench.ui.results_state import ResultsState
 
@@ -108,18 +114,16 @@ class SceneTree(QTreeWidget):
         self._disconnect()
         self._layout = layout
         ev = layout.events
-        for signal, slot in ((ev.name, self._on_name_change),
-                             (ev.part_added, self._on_parts_change),
-                             (ev.part_removed, self._on_parts_change),
-                             (ev.part_changed, self._on_part_changed),
-                             (ev.point_added, self._on_points_change),
-                             (ev.point_removed, self._on_points_change),
-                             (ev.point_changed, self._on_point_changed),
-                             (ev.manikin_added, self._on_manikins_change),
-                             (ev.manikin_removed, self._on_manikins_change),
-                             (ev.manikin_changed, self._on_manikins_change)):
-            signal.connect(slot)
-            self._connections.append((signal, slot))
+        self._connections += connect_all(((ev.name, self._on_name_change),
+                                          (ev.part_added, self._on_parts_change),
+                                          (ev.part_removed, self._on_parts_change),
+                                          (ev.part_changed, self._on_part_changed),
+                                          (ev.point_added, self._on_points_change),
+                                          (ev.point_removed, self._on_points_change),
+                                          (ev.point_changed, self._on_point_changed),
+                                          (ev.manikin_added, self._on_manikins_change),
+                                          (ev.manikin_removed, self._on_manikins_change),
+                                          (ev.manikin_changed, self._on_manikins_change)))
         self._on_name_change(layout.name)
         for kind, _ in SECTIONS:
             self._rebuild(kind)
@@ -131,9 +135,7 @@ class SceneTree(QTreeWidget):
         self._disconnect()
 
     def _disconnect(self) -> None:
-        for signal, slot in self._connections:
-            signal.disconnect(slot)
-        self._connections.clear()
+        disconnect_all(self._connections)
 
     def _on_name_change(self, name: str) -> None:
         self._product.setText(0, name or "Product")
