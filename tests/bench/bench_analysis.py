@@ -115,6 +115,7 @@ def main() -> str:
             lines.append(f"| CSV report | {t_csv:.3f} s |")
         except ImportError as exc:  # the report module is not there yet
             lines.append(f"| CSV report | not run: {exc} |")
+        window_class = os.environ.get("VTK_DEFAULT_OPENGL_WINDOW")
         try:
             if not os.environ.get("DISPLAY"):  # as `workbench analyze --pdf` does headless
                 os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
@@ -131,6 +132,13 @@ def main() -> str:
                          f"({size / 1e6:.1f} MB) |")
         except ImportError as exc:
             lines.append(f"| PDF report | not run: {exc} |")
+        finally:
+            # put back what the run was given: the window benchmark that follows in the
+            # same process needs Qt's OSMesa window, and an EGL one beside Qt aborts
+            if window_class is None:
+                os.environ.pop("VTK_DEFAULT_OPENGL_WINDOW", None)
+            else:
+                os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = window_class
     lines += ["", f"Analysis phases (last run): {result.timings_s}"]
     return "\n".join(lines)
 

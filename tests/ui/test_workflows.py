@@ -167,7 +167,7 @@ def test_the_stages_of_the_algorithm_can_be_stepped_through(make_window, qtbot):
         meta = window.viewport.scene._posture_meta
         shown.append(np.asarray(meta["arms"][0][2]))  # the elbow drawn
     assert not details.stage_next.isEnabled()
-    stages = details._stages
+    stages = details.stages
     for elbow, stage in zip(shown, stages, strict=True):
         np.testing.assert_allclose(elbow * 1000.0, stage["elbow_mm"], atol=0.5)
     assert "Sensorimotor" in details.stage_choice.itemText(1)
@@ -183,8 +183,7 @@ def test_the_stages_of_the_algorithm_can_be_stepped_through(make_window, qtbot):
 def test_a_label_typed_in_the_properties_panel_is_an_undoable_edit(make_window, qtbot):
     window = make_window(OPERATION_PANEL)
     original = window.layout.point("knob_speed").label
-    window.tree.select("point", "knob_speed")
-    window._on_tree_selected("point", "knob_speed")
+    window.tree.item_for("point", "knob_speed").setSelected(True)  # as a click in the tree
     field = window.properties.findChild(QLineEdit, "point_label")
     assert field.text() == original
     field.selectAll()
@@ -272,8 +271,7 @@ def test_moving_a_part_in_the_properties_panel_moves_its_control_as_one_step(
 
     window = make_window(OPERATION_PANEL)
     before = window.layout.copy()
-    window.tree.select("part", "knob_speed")
-    window._on_tree_selected("part", "knob_speed")
+    window.tree.item_for("part", "knob_speed").setSelected(True)
     z = window.properties.findChild(QDoubleSpinBox, "part_offset_z")
     z.setFocus()
     z.selectAll()

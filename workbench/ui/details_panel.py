@@ -248,6 +248,11 @@ class DetailsPanel(QScrollArea):
         return self._hands[i] if 0 <= i < len(self._hands) else {}
 
     @property
+    def stages(self) -> list[dict]:
+        """The stage postures on offer (``core.analysis.stage_postures``' dicts)."""
+        return list(self._stages)
+
+    @property
     def stage_index(self) -> int:
         """The stage shown, 0-based; -1 for the analysed result."""
         return self.stage_choice.currentIndex() - 1

@@ -1034,7 +1034,7 @@ class MainWindow(QMainWindow):
                 self.viewport.scene.show_posture(point_id, manikin_id,
                                                  side if side in ("right", "left") else None)
             else:
-                stages = self.details._stages
+                stages = self.details.stages
                 cell = self.state.cell(point_id, manikin_id) or {}
                 self.viewport.scene.show_hands(point_id, manikin_id, [stages[index]],
                                                cell.get("status"))
