@@ -263,3 +263,12 @@ def test_a_real_crash_leaves_an_autosave_that_the_next_start_recovers(
     assert window.layout.point("knob_speed").primitive.centre[2] == pytest.approx(expected)
     assert window.modified and window.path == str(OPERATION_PANEL)
     assert not list(settings_dir.rglob("*.autosave.session.json")), "recovered: removed"
+
+
+def test_an_import_can_take_the_units_the_file_declares(make_window, qtbot):
+    from workbench.ui.main_window import UNITS_FROM_FILE
+
+    window = make_window()
+    with qtbot.waitSignal(window.undo_stack.indexChanged, timeout=30000):
+        window.import_meshes([ROOT / "assets" / "table.glb"], units=UNITS_FROM_FILE)
+    assert {p.mesh.units for p in window.layout.parts} == {"m"}  # glTF is in metres

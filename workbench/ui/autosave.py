@@ -16,6 +16,7 @@ session's free-form ``view`` under ``"autosave"``.
 from __future__ import annotations
 
 import errno
+import json
 import logging
 import os
 import uuid
@@ -29,7 +30,7 @@ from PySide6.QtCore import QObject, QSettings, QTimer
 from workbench.io.layout_file import LayoutFileError, Session, load_session, save_session
 
 __all__ = ["DEFAULT_INTERVAL_S", "Autosave", "Autosaver", "autosave_folder",
-           "leftover_autosaves"]
+           "leftover_autosaves", "recover"]
 
 log = logging.getLogger(__name__)
 
@@ -73,8 +74,6 @@ class Autosave:
 
 def _read_meta(path: Path) -> Autosave | None:
     try:
-        import json
-
         with open(path, "rb") as fh:
             doc = json.load(fh)
         meta = doc.get("view", {}).get("autosave", {})

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer
-from PySide6.QtGui import QAction, QCloseEvent, QKeySequence, QUndoStack
+from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence, QUndoStack
 from PySide6.QtWidgets import (
     QApplication,
     QDockWidget,
@@ -31,12 +31,13 @@ from PySide6.QtWidgets import (
     QMessageBox,
     QProgressBar,
     QProgressDialog,
+    QRadioButton,
     QToolButton,
     QWidget,
 )
 
 from workbench.core import edits
-from workbench.core.scene import Layout
+from workbench.core.scene import Layout, Part
 from workbench.io.layout_file import (
     LayoutFileError,
     Session,
@@ -94,10 +95,9 @@ def _setting_bool(settings: QSettings, key: str, default: bool) -> bool:
     return bool(value)
 
 
-def default_units_for(path: os.PathLike | str) -> str:
-    """The units a mesh file is most likely in: metres for glTF (its specification says
-    so), millimetres for everything else (the CAD default, ``docs/layout-format.md``)."""
-    return "m" if Path(path).suffix.lower() in (".glb", ".gltf") else "mm"
+#: The first choice of the import's units question: let ``io.meshes.load_mesh`` decide from
+#: the file (glTF's metres, a STEP or COLLADA file's declared unit, else the CAD default mm).
+UNITS_FROM_FILE = "as the file says (mm if it does not)"
 
 
 class _Cancelled(Exception):
@@ -118,11 +118,16 @@ def _item_label(layout: Layout, kind: str, item_id: str) -> str:
     return item_id
 
 
-def _read_meshes(paths: list[str], units: str) -> list[tuple]:
-    """Read mesh files (in a worker thread): ``(path, units, sha256, LoadedMesh)`` each."""
+def _read_meshes(paths: list[str], units: str | None) -> list[tuple]:
+    """Read mesh files (in a worker thread): ``(path, units, sha256, LoadedMesh)`` each;
+    ``units`` None lets the loader decide from the file, and the unit it read in is kept."""
     from workbench.io.meshes import file_sha256, load_mesh
 
-    return [(p, units, file_sha256(p), load_mesh(p, units=units)) for p in paths]
+    out = []
+    for p in paths:
+        loaded = load_mesh(p, units=units)
+        out.append((p, loaded.units, file_sha256(p), loaded))
+    return out
 
 
 def _problem_text(intro: str, problems: list[str] | tuple[str, ...]) -> str:
@@ -188,6 +193,9 @@ class MainWindow(QMainWindow):
         self.manikins = ManikinPanel(self.layout)
         self.runner = AnalysisRunner(self, collisions=collisions)
         self.selected_cell: tuple[str, str] | None = None
+        self._drag: dict | None = None  # the drag going on (begin_drag .. end_drag)
+        #: Seconds each update of the last drag took (the drag benchmark reads them).
+        self.last_drag_times: list[float] = []
         self._calls: set = set()  # background calls running (kept alive until they end)
         #: (point, manikin, side, layout items) -> stage postures of that cell's hand
         self._stage_cache: dict[tuple, list[dict]] = {}
@@ -452,8 +460,6 @@ class MainWindow(QMainWindow):
         edit_menu.addSeparator()
         edit_menu.addAction(a["delete"])
         edit_menu.addSeparator()
-        from PySide6.QtGui import QActionGroup
-
         self._mode_group = QActionGroup(self)
         for mode in ("navigate", "tag", "move"):
             self._mode_group.addAction(a[f"mode_{mode}"])
@@ -682,7 +688,7 @@ class MainWindow(QMainWindow):
         """Analyse again what the edits made stale: only those points when the rest still
         holds (``ResultsState.to_recompute``), merged into the results when done."""
         if self._closed or not self.auto_analyse or not self.layout.points \
-                or getattr(self, "_drag", None) is not None:
+                or self._drag is not None:
             return
         points, everything = self.state.to_recompute()
         if everything:
@@ -839,8 +845,6 @@ class MainWindow(QMainWindow):
         dialog.setObjectName("tag_dialog")
         dialog.preview_changed.connect(self.viewport.show_preview)
         self.viewport.show_patch(part.id, patch if scope == "patch" else None)
-        from PySide6.QtWidgets import QRadioButton
-
         patch_choice = dialog.findChild(QRadioButton, "tag_scope_patch")
         if patch_choice is not None:
             patch_choice.toggled.connect(
@@ -925,7 +929,7 @@ class MainWindow(QMainWindow):
         """One mouse move of a drag: the control moves, its posture and flags follow."""
         import time
 
-        drag = getattr(self, "_drag", None)
+        drag = self._drag
         if drag is None or drag["point"] != point_id:
             return
         t0 = time.perf_counter()
@@ -955,7 +959,7 @@ class MainWindow(QMainWindow):
 
     def end_drag(self, point_id: str, translation_m) -> None:
         """The drag ended: the move becomes one undo step and the analysis catches up."""
-        drag = getattr(self, "_drag", None)
+        drag = self._drag
         if drag is None or drag["point"] != point_id:
             return
         self.drag_to(point_id, translation_m)
@@ -966,9 +970,9 @@ class MainWindow(QMainWindow):
         self.last_drag_times = drag["times"]
         drag["live"].close()
         before = drag["before"]
-        now = [self.layout.part(i.id) if i.__class__.__name__ == "Part"
-               else self.layout.point(i.id) for i in before]
-        changes = [edits.Change("part" if b.__class__.__name__ == "Part" else "point", b, n)
+        now = [self.layout.part(b.id) if isinstance(b, Part) else self.layout.point(b.id)
+               for b in before]
+        changes = [edits.Change("part" if isinstance(b, Part) else "point", b, n)
                    for b, n in zip(before, now, strict=True) if b != n]
         label = _item_label(self.layout, "point", point_id)
         self.edit(f"Move {label}", changes, applied=True)
@@ -977,7 +981,7 @@ class MainWindow(QMainWindow):
 
     def cancel_drag(self, point_id: str) -> None:
         """Esc during a drag: everything goes back to where it was."""
-        drag = getattr(self, "_drag", None)
+        drag = self._drag
         if drag is None:
             return
         self._drag = None
@@ -1149,21 +1153,22 @@ class MainWindow(QMainWindow):
             self.import_meshes(paths)
 
     def _ask_units(self, paths: list[str]) -> str | None:
-        """Which units the files' coordinates are in (a mesh file does not say)."""
+        """Which units the files' coordinates are in: :data:`UNITS_FROM_FILE` first (many
+        files say), or one the user knows better; None when cancelled."""
         from PySide6.QtWidgets import QInputDialog
 
         from workbench.core.scene import MESH_UNITS
 
-        default = default_units_for(paths[0])
         names = ", ".join(Path(p).name for p in paths[:3]) + (" ..." if len(paths) > 3 else "")
         unit, ok = QInputDialog.getItem(self, "Mesh units",
                                         f"The coordinates of {names} are in:",
-                                        list(MESH_UNITS), MESH_UNITS.index(default), False)
+                                        [UNITS_FROM_FILE, *MESH_UNITS], 0, False)
         return unit if ok else None
 
     def import_meshes(self, paths, units: str | None = None) -> bool:
         """Add the parts of mesh files to the layout (read off the GUI thread; one undo
-        step per import). ``units`` None asks. Returns False when nothing was started."""
+        step per import). ``units`` None asks; :data:`UNITS_FROM_FILE` lets the loader
+        decide from the file. Returns False when nothing was started."""
         from workbench.ui.workers import BackgroundCall
 
         paths = [os.path.abspath(os.fspath(p)) for p in paths]
@@ -1175,7 +1180,8 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(f"reading {', '.join(Path(p).name for p in paths)}...")
         self.progress_bar.setRange(0, 0)
         self.progress_bar.show()
-        call = BackgroundCall(lambda: _read_meshes(paths, units), self)
+        read_units = None if units == UNITS_FROM_FILE else units
+        call = BackgroundCall(lambda: _read_meshes(paths, read_units), self)
         call.done.connect(self._on_meshes_read)
         call.failed.connect(self._on_meshes_failed)
         self._calls.add(call)
@@ -1184,8 +1190,10 @@ class MainWindow(QMainWindow):
         return True
 
     def _on_meshes_read(self, read: list) -> None:
+        if self._closed:
+            return
         self.progress_bar.hide()
-        from workbench.core.scene import MeshRef, Part
+        from workbench.core.scene import MeshRef
 
         taken = set(self.layout.part_ids)
         parts = []
@@ -1205,6 +1213,8 @@ class MainWindow(QMainWindow):
                 f"imported {len(parts)} part(s): {', '.join(p.name for p in parts[:6])}", 10000)
 
     def _on_meshes_failed(self, message: str) -> None:
+        if self._closed:
+            return
         self.progress_bar.hide()
         self._critical("Cannot import the mesh", message)
 
@@ -1319,24 +1329,21 @@ class MainWindow(QMainWindow):
 
     def save_session(self, path: os.PathLike | str) -> bool:
         """Write the layout, its results and the camera to a session file."""
-        try:
-            save_session(Session(self.layout, self.state.results, self._view_state()), path)
-        except LayoutFileError as exc:
-            self._critical("Cannot save the session",
-                           _problem_text(f"{path} could not be saved:", exc.problems))
-            return False
-        self._saved(path, "session")
-        return True
+        return self._write("session", path, lambda: save_session(
+            Session(self.layout, self.state.results, self._view_state()), path))
 
     def save_layout(self, path: os.PathLike | str) -> bool:
         """Write the layout alone (no results) to a layout file."""
+        return self._write("layout", path, lambda: save_layout(self.layout, path))
+
+    def _write(self, kind: str, path: os.PathLike | str, write: Callable[[], None]) -> bool:
         try:
-            save_layout(self.layout, path)
+            write()
         except LayoutFileError as exc:
-            self._critical("Cannot save the layout",
+            self._critical(f"Cannot save the {kind}",
                            _problem_text(f"{path} could not be saved:", exc.problems))
             return False
-        self._saved(path, "layout")
+        self._saved(path, kind)
         return True
 
     def export_csv_dialog(self) -> None:
@@ -1450,6 +1457,8 @@ class MainWindow(QMainWindow):
         if not self._closed:
             self._closed = True
             self._recompute_timer.stop()
+            for call in list(self._calls):  # a mesh read or an envelope still going
+                call.wait()
             if self.autosaver is not None:
                 self.autosaver.stop()
                 self.autosaver.discard()

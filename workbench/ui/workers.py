@@ -366,6 +366,8 @@ class BackgroundCall(QObject):
         self._thread.start()
 
     def wait(self, timeout_s: float = 30.0) -> bool:
+        """Block until the function has returned (the window is closing); False on
+        timeout."""
         if self._thread is not None:
             self._thread.join(timeout_s)
             return not self._thread.is_alive()
