@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from gui_helpers import OPERATION_PANEL, ROOT, settle
+from gui_helpers import BOTTLE_CAP, OPERATION_PANEL, ROOT, settle
 from PySide6.QtCore import QMimeData, QPoint, QPointF, Qt, QUrl
 from PySide6.QtGui import QDragEnterEvent, QDropEvent
 from PySide6.QtWidgets import QApplication, QMessageBox
@@ -219,6 +219,97 @@ def test_dropping_files_on_the_window(make_window, qtbot, monkeypatch):
     window.undo_stack.setClean()
     assert _drop(window, [OPERATION_PANEL])
     assert window.path == str(OPERATION_PANEL) and len(window.layout.points) == 10
+
+
+def _replace_by(window, how: str, monkeypatch) -> None:
+    """Try to put the bottle-cap layout in the window's place, the way a user does it."""
+    from PySide6.QtWidgets import QFileDialog
+
+    if how == "new":
+        window.action_for["new"].trigger()
+    elif how == "open":
+        monkeypatch.setattr(QFileDialog, "getOpenFileName",
+                            lambda *a, **k: (str(BOTTLE_CAP), ""))
+        window.action_for["open"].trigger()
+    elif how == "open recent":
+        window.add_recent_file(BOTTLE_CAP)
+        window.recent_menu.aboutToShow.emit()
+        next(a for a in window.recent_menu.actions() if "bottle_cap" in a.text()).trigger()
+    elif how == "drop":
+        assert _drop(window, [BOTTLE_CAP])
+    elif how == "close":
+        window.close()
+    else:  # pragma: no cover
+        raise AssertionError(how)
+
+
+_REPLACING = ("new", "open", "open recent", "drop", "close")
+
+
+@pytest.mark.filterwarnings("ignore:Function.*QDragEnterEvent:DeprecationWarning")
+@pytest.mark.parametrize("how", _REPLACING)
+def test_every_way_of_replacing_the_document_asks_and_cancel_keeps_the_edits(
+        make_window, monkeypatch, message_boxes, qtbot, how):
+    window = make_window(OPERATION_PANEL)
+    moved = _shifted(window.layout.point("knob_speed"), 0.05)
+    window.replace_items("Move knob", [moved])
+    assert window.autosaver.save_now()
+    _answer(monkeypatch, message_boxes, Buttons.Cancel)
+    _replace_by(window, how, monkeypatch)
+    assert [b["title"] for b in message_boxes] == ["Unsaved changes"]
+    message_boxes.clear()
+    assert window.isVisible() and window.path == str(OPERATION_PANEL)
+    assert window.layout.point("knob_speed") == moved and window.modified
+    # The next autosave tick keeps the edits protected: nothing was replaced or saved.
+    assert window.autosaver.save_now() and window.autosaver.path.is_file()
+
+
+@pytest.mark.filterwarnings("ignore:Function.*QDragEnterEvent:DeprecationWarning")
+@pytest.mark.parametrize("how", [h for h in _REPLACING if h != "close"])
+def test_every_way_of_replacing_the_document_goes_on_after_discard(
+        make_window, monkeypatch, message_boxes, how):
+    window = make_window(OPERATION_PANEL)
+    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    _answer(monkeypatch, message_boxes, Buttons.Discard)
+    _replace_by(window, how, monkeypatch)
+    assert [b["title"] for b in message_boxes] == ["Unsaved changes"]
+    message_boxes.clear()
+    assert not window.modified
+    assert window.path == (None if how == "new" else str(BOTTLE_CAP))
+
+
+def test_a_file_that_cannot_be_opened_does_not_ask_about_the_edits(
+        make_window, monkeypatch, message_boxes, tmp_path):
+    window = make_window(OPERATION_PANEL)
+    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    bad = tmp_path / "broken.json"
+    bad.write_text("{ not json")
+    _answer(monkeypatch, message_boxes, Buttons.Discard)
+    assert not window.open_file(bad)
+    assert [b["title"] for b in message_boxes] == ["Cannot open the file"]
+    message_boxes.clear()
+    assert window.modified and window.path == str(OPERATION_PANEL)
+
+
+def test_a_failing_autosave_is_said_once_and_its_return_too(
+        make_window, message_boxes, tmp_path):
+    window = make_window(OPERATION_PANEL)
+    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("a file where the autosave folder should be")
+    good = window.autosaver.folder
+    window.autosaver.folder = blocker
+    window.autosaver.path = blocker / window.autosaver.path.name
+    assert not window.autosaver.save_now()
+    assert not window.autosaver.save_now()
+    box = message_boxes.pop()
+    assert not message_boxes, "said once, not at every tick"
+    assert box["kind"] == "warning" and "not_a_folder" in box["text"]
+    assert "not protected" in window.statusBar().currentMessage()
+    window.autosaver.folder = good
+    window.autosaver.path = good / window.autosaver.path.name
+    assert window.autosaver.save_now()
+    assert "again" in window.statusBar().currentMessage()
 
 
 _CRASHING = textwrap.dedent("""

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QSettings, QTimer
+from PySide6.QtCore import QObject, QSettings, QTimer, Signal
 
 from workbench.io.layout_file import LayoutFileError, Session, load_session, save_session
 
@@ -108,7 +108,18 @@ class Autosaver(QObject):
         Returns ``(Session, original_path or None, modified: bool)`` for the window now.
     settings : QSettings
         Where the interval is read from and the folder is found.
+
+    Signals
+    -------
+    failed(str)
+        An autosave could not be written: the edits are not protected against a crash
+        until one succeeds (the window says so; the message names the file and why).
+    recovered()
+        An autosave succeeded again after a failure.
     """
+
+    failed = Signal(str)
+    recovered = Signal()
 
     def __init__(self, snapshot: Callable[[], tuple[Session, str | None, bool]],
                  settings: QSettings, parent: QObject | None = None) -> None:
@@ -125,6 +136,7 @@ class Autosaver(QObject):
         self.timer.timeout.connect(self.save_now)
         self.timer.start()
         self.saves = 0
+        self.failing = False
 
     def save_now(self) -> bool:
         """Write the autosave if there are unsaved edits (delete it if there are none)."""
@@ -139,10 +151,16 @@ class Autosaver(QObject):
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
             save_session(Session(session.layout, session.results, view), self.path)
-        except (LayoutFileError, OSError) as exc:  # never in the user's way: logged only
+        except (LayoutFileError, OSError) as exc:
             log.warning("autosave to %s failed: %s", self.path, exc)
+            if not self.failing:  # said once per run of failures, not every minute
+                self.failing = True
+                self.failed.emit(f"{self.path}: {exc}")
             return False
         self.saves += 1
+        if self.failing:
+            self.failing = False
+            self.recovered.emit()
         return True
 
     def discard(self) -> None:

@@ -237,6 +237,9 @@ class MainWindow(QMainWindow):
         self.undo_stack.indexChanged.connect(lambda _i: self._schedule_recompute())
         self.autosaver = Autosaver(self._autosave_snapshot, self.settings, self) \
             if autosave else None
+        if self.autosaver is not None:
+            self.autosaver.failed.connect(self._on_autosave_failed)
+            self.autosaver.recovered.connect(self._on_autosave_recovered)
         self.setAcceptDrops(True)
         self.resize(1280, 860)
         self.resizeDocks([self._docks["scene"], self._docks["details"]], [330, 390],
@@ -662,10 +665,23 @@ class MainWindow(QMainWindow):
             return True
         return False
 
+    def replace_document(self, doing: str, layout: Layout,
+                         path: os.PathLike | str | None = None, results: dict | None = None,
+                         view: dict | None = None) -> bool:
+        """The one way another document takes the window's place (New, Open, Open Recent,
+        a dropped file, a recovered autosave): it asks first about unsaved edits, and
+        ``set_layout`` follows only when they are saved or the user lets them go.
+
+        Returns True when the document was replaced.
+        """
+        if not self.confirm_discard(doing):
+            return False
+        self.set_layout(layout, path, results, view)
+        return True
+
     def new_layout(self) -> None:
         """File > New: an empty layout (after asking about unsaved edits)."""
-        if self.confirm_discard("starting a new layout"):
-            self.set_layout(Layout())
+        self.replace_document("starting a new layout", Layout())
 
     # -- recomputing after edits -------------------------------------------------------
     @property
@@ -730,7 +746,9 @@ class MainWindow(QMainWindow):
                 found.path.unlink(missing_ok=True)
                 continue
             view = {k: v for k, v in session.view.items() if k != "autosave"}
-            self.set_layout(session.layout, found.original_path, session.results, view)
+            if not self.replace_document("recovering the autosave", session.layout,
+                                         found.original_path, session.results, view):
+                return False  # kept: it is offered again at the next start
             self.document_kind = None if found.original_path is None else (
                 "session" if str(found.original_path).endswith(".session.json") else "layout")
             found.path.unlink(missing_ok=True)
@@ -740,6 +758,17 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage(f"recovered {found.description}", 15000)
             return True
         return False
+
+    def _on_autosave_failed(self, message: str) -> None:
+        """Crash protection is off until an autosave succeeds: say so, once."""
+        self.statusBar().showMessage("autosave failed: unsaved edits are not protected", 0)
+        QMessageBox.warning(
+            self, "Autosave failed",
+            f"The unsaved edits could not be autosaved, so they are not protected if the "
+            f"workbench stops unexpectedly:\n\n{message}\n\nSave the layout to keep them.")
+
+    def _on_autosave_recovered(self) -> None:
+        self.statusBar().showMessage("autosave works again", 8000)
 
     # -- selection ----------------------------------------------------------------------
     def select_cell(self, point_id: str, manikin_id: str, frame: bool = True) -> None:
@@ -1105,8 +1134,6 @@ class MainWindow(QMainWindow):
 
     # -- files in -----------------------------------------------------------------------
     def open_dialog(self) -> None:
-        if not self.confirm_discard("opening another file"):
-            return
         start = os.path.dirname(self.path) if self.path else str(Path.cwd())
         path, _ = QFileDialog.getOpenFileName(self, "Open a layout or session", start,
                                               _OPEN_FILTER)
@@ -1116,6 +1143,8 @@ class MainWindow(QMainWindow):
     def open_file(self, path: os.PathLike | str) -> bool:
         """Open a layout or session file; on failure show why and keep what is open.
 
+        The file is read first (a file that cannot be opened does not ask about unsaved
+        edits), then :meth:`replace_document` asks before it takes the window's place.
         Returns True when the file was opened.
         """
         path = os.fspath(path)
@@ -1134,10 +1163,12 @@ class MainWindow(QMainWindow):
             self._critical("Cannot open the file",
                            f"{path} could not be opened: {type(exc).__name__}: {exc}")
             return False
-        if isinstance(doc, Session):
-            self.set_layout(doc.layout, path, doc.results, doc.view)
-        else:
-            self.set_layout(doc, path)
+        opened = (self.replace_document("opening another file", doc.layout, path,
+                                        doc.results, doc.view)
+                  if isinstance(doc, Session)
+                  else self.replace_document("opening another file", doc, path))
+        if not opened:
+            return False
         self.add_recent_file(path)
         if not self.statusBar().currentMessage():
             self.statusBar().showMessage(f"opened {path}", 8000)
@@ -1240,8 +1271,7 @@ class MainWindow(QMainWindow):
         documents = [p for p in paths if p.lower().endswith(".json")]
         meshes = [p for p in paths if Path(p).suffix.lower() in _MESH_SUFFIXES]
         if documents:
-            if self.confirm_discard("opening another file"):
-                self.open_file(documents[0])
+            self.open_file(documents[0])
         elif meshes:
             self.import_meshes(meshes)
 
