@@ -1,20 +1,36 @@
 """The ``workbench`` command: subcommands over the engine, and the GUI (imported lazily).
 
 Bad input is a one-line message on stderr naming the file, field or value, and exit code 2;
-never a traceback.
+never a traceback. Standard output carries only the results (tables, JSON, the files
+written): what libraries print while meshes load and reports render goes to stderr. A
+reader that closes the pipe early (``workbench analyze ... | head``) ends the command
+quietly, after the files it was asked to write are written.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import math
+import os
+import stat
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+#: A closed standard output (the shell's status of a process ended by SIGPIPE: 128 + 13).
+EXIT_CLOSED_PIPE = 141
+
+#: The biggest targets file ``solve --targets`` reads, and the most targets it solves in one
+#: run (about 10 minutes at the engine's 1,600 axis targets a second, with progress).
+MAX_TARGETS_FILE_BYTES = 256 * 1024 * 1024
+MAX_TARGETS = 1_000_000
+#: Targets solved (and printed) at a time: output streams and progress moves.
+_SOLVE_CHUNK = 2_000
 
 
 class UsageError(Exception):
@@ -144,6 +160,43 @@ class _ProgressBar:
         sys.stderr.flush()
 
 
+# -- standard output ----------------------------------------------------------------------------
+@contextlib.contextmanager
+def _library_output_to_stderr() -> Iterator[None]:
+    """Send whatever is written to file descriptor 1 inside to stderr (OpenCASCADE, VTK and
+    numba print from C, past ``sys.stdout``), so stdout holds only the results."""
+    with contextlib.suppress(OSError, ValueError):
+        sys.stdout.flush()  # what Python printed before goes where it was meant to
+    try:
+        saved = os.dup(1)  # C libraries write to descriptor 1, whatever sys.stdout is
+    except OSError:  # no standard output at all
+        yield
+        return
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        with contextlib.suppress(OSError, ValueError):
+            sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _silence_stdout() -> None:
+    """After a closed pipe: point stdout at /dev/null, so the flush at exit cannot fail."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _readable_text_streams() -> None:
+    """Text a stream cannot encode (a name under ``LC_ALL=C``) is escaped, not a crash."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(AttributeError, ValueError):
+            stream.reconfigure(errors="backslashreplace")
+
+
 # -- analyze ----------------------------------------------------------------------------------
 def _manikins_for(layout, names: str | None):
     """The manikins to evaluate: the layout's, or presets placed where the layout's stand."""
@@ -193,7 +246,46 @@ def _print_summary(result, out) -> None:
             print(f"  {labels[c.point]} / {c.manikin}: {c.status}: {c.reason}", file=out)
 
 
+def _check_output(path: Path | None, flag: str) -> None:
+    """Refuse an output the command could not write, before the long work, not after."""
+    if path is None:
+        return
+    if path.is_dir():
+        raise UsageError(f"{flag} {path}: is a folder; give a file name")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.exists():
+        raise UsageError(f"{flag} {path}: the folder {folder} does not exist")
+    if not folder.is_dir():
+        raise UsageError(f"{flag} {path}: {folder} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UsageError(f"{flag} {path}: no permission to write in {folder}")
+
+
+def _written(path: Path, write) -> Path:
+    """Run ``write()``; a failure (a full disk, a vanished folder) is a message naming the
+    file. Every writer replaces its file atomically, so the previous file stays whole."""
+    try:
+        write()
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot be written ({exc.strerror or exc}); the previous "
+                         "file, if any, is unchanged") from None
+    return path
+
+
 def _cmd_analyze(args) -> int:
+    for path, flag in ((args.json, "--json"), (args.csv, "--csv"), (args.pdf, "--pdf")):
+        _check_output(path, flag)
+    with _library_output_to_stderr():
+        result, written = _analyze_and_write(args)
+    _print_summary(result, sys.stdout)
+    for path in written:
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _analyze_and_write(args):
+    """Load, analyse and write the requested files (before anything is printed, so a reader
+    that stops early cannot cost them)."""
     from workbench.core.analysis import analyze
     from workbench.io.layout_file import LayoutFileError, Session, load_document
     from workbench.io.meshes import MeshError
@@ -219,30 +311,21 @@ def _cmd_analyze(args) -> int:
         except MeshError as exc:
             raise UsageError(str(exc)) from None
     result = analyze(layout, geometry, manikins, progress=bar, layout_file=str(args.file))
-    _print_summary(result, sys.stdout)
     results = result.to_dict()
     written = []
     if args.json:
         from workbench.io.atomic import write_atomic
 
-        try:
-            text = json.dumps(results, indent=1, allow_nan=False)
-            write_atomic(args.json, (text + "\n").encode())
-        except OSError as exc:
-            raise UsageError(f"{args.json}: cannot be written ({exc.strerror or exc}); "
-                             "the previous file, if any, is unchanged") from None
-        written.append(args.json)
+        text = json.dumps(results, indent=1, allow_nan=False)
+        written.append(_written(args.json, lambda: write_atomic(args.json,
+                                                                (text + "\n").encode())))
     if args.csv:
         from workbench.io.report_csv import write_results_csv
 
-        write_results_csv(results, args.csv)
-        written.append(args.csv)
+        written.append(_written(args.csv, lambda: write_results_csv(results, args.csv)))
     if args.pdf:
-        _write_pdf(results, layout, args.pdf, bar)
-        written.append(args.pdf)
-    for path in written:
-        print(f"wrote {path}")
-    return EXIT_OK
+        written.append(_written(args.pdf, lambda: _write_pdf(results, layout, args.pdf, bar)))
+    return result, written
 
 
 def _write_pdf(results: dict, layout, path: Path, bar, meshes: dict | None = None) -> None:
@@ -266,15 +349,32 @@ def _write_pdf(results: dict, layout, path: Path, bar, meshes: dict | None = Non
 
 
 # -- solve ------------------------------------------------------------------------------------
+def _read_targets_text(path: Path) -> str:
+    """The text of a targets file: a regular file (a FIFO nobody writes would block for
+    ever) of at most :data:`MAX_TARGETS_FILE_BYTES`, in UTF-8."""
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise UsageError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise UsageError(f"{path}: not a regular file (a folder, a pipe or a device); "
+                         "give a CSV file")
+    if info.st_size > MAX_TARGETS_FILE_BYTES:
+        raise UsageError(f"{path}: {info.st_size / 2**20:.0f} MiB; a targets file may have "
+                         f"at most {MAX_TARGETS_FILE_BYTES // 2**20} MiB ({MAX_TARGETS:,} "
+                         "targets): split it")
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{path}: cannot be read ({exc})") from None
+
+
 def _read_targets_csv(path: Path, scale: float, perpendicular: bool):
     from workbench.core.posture import Target
 
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise UsageError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{path}: cannot be read ({exc})") from None
+    text = _read_targets_text(path)
     targets = []
     header_seen = False
     for lineno, row in enumerate(csv.reader(text.splitlines()), start=1):
@@ -295,6 +395,9 @@ def _read_targets_csv(path: Path, scale: float, perpendicular: bool):
         bad = [v for v in values if not math.isfinite(v)]
         if bad:
             raise UsageError(f"{path}:{lineno}: values must be finite, got {bad[0]}")
+        if len(targets) == MAX_TARGETS:
+            raise UsageError(f"{path}:{lineno}: more than {MAX_TARGETS:,} targets; split the "
+                             "file")
         pos = [v * scale for v in values[:3]]
         vec = values[3:] or None
         try:
@@ -342,19 +445,25 @@ def _solution_record(index: int, target, sol, stages: bool) -> dict:
     return rec
 
 
-def _print_table(arm, targets, batch, stages: bool, out) -> None:
+_SHORT_JOINT_NAMES = ("flex", "abd", "rot", "elbow", "pron", "wflex", "wdev")
+
+
+def _print_table_head(arm, out) -> None:
     from workbench.core.arm import JOINT_NAMES
 
-    short = ("flex", "abd", "rot", "elbow", "pron", "wflex", "wdev")
-    legend = ", ".join(f"{s}={n}" for s, n in zip(short, JOINT_NAMES, strict=True))
+    legend = ", ".join(f"{s}={n}" for s, n in zip(_SHORT_JOINT_NAMES, JOINT_NAMES, strict=True))
     print(f"Manikin {arm.name}, {arm.side} arm (upper arm {arm.upper_arm_m * 1000:.0f} mm, "
           f"forearm {arm.forearm_m * 1000:.0f} mm); targets in the shoulder frame, mm; "
           f"joint angles in degrees ({legend})", file=out)
     head = (f"{'#':>3} {'target x,y,z (mm)':>22} {'kind':>6} "
-            + " ".join(f"{s:>6}" for s in short) + f" {'swivel':>6}  status")
+            + " ".join(f"{s:>6}" for s in _SHORT_JOINT_NAMES) + f" {'swivel':>6}  status")
     print(head, file=out)
     print("-" * len(head), file=out)
-    for i, (t, sol) in enumerate(zip(targets, batch, strict=True)):
+
+
+def _print_table_rows(targets, batch, first: int, stages: bool, out) -> None:
+    """One line a target (numbered from ``first``), with its grasp, note and stages."""
+    for i, (t, sol) in enumerate(zip(targets, batch, strict=True), start=first):
         xyz = ",".join(f"{v * 1000:.0f}" for v in t.position)
         status = "ok" if sol.converged else f"NOT REACHED (short {sol.shortfall_m * 1000:.0f} mm)"
         if sol.converged and sol.joints_at_limit:
@@ -377,8 +486,6 @@ def _print_table(arm, targets, batch, stages: bool, out) -> None:
             for s in sol.stages:
                 print(f"{'':>3} {'':>22} {'':>6} " + " ".join(f"{v:6.1f}" for v in s.q)
                       + f" {s.swivel_deg:6.1f}  ({s.name})", file=out)
-    n_ok = int(sum(s.converged for s in batch))
-    print(f"{n_ok} of {len(batch)} targets reached within the joint limits.", file=out)
 
 
 def _with_grasp_freedom(target, mode: str, size_m: float, length_m: float, arm):
@@ -407,7 +514,7 @@ def _with_grasp_freedom(target, mode: str, size_m: float, length_m: float, arm):
 def _cmd_solve(args) -> int:
     from workbench.core.anthropometry import PRESET_NAMES
     from workbench.core.arm import Arm
-    from workbench.core.posture import Target, solve_many
+    from workbench.core.posture import Target
 
     if args.manikin not in PRESET_NAMES:
         raise UsageError(f"--manikin: unknown manikin {args.manikin!r}; "
@@ -435,27 +542,49 @@ def _cmd_solve(args) -> int:
             targets = [Target([v * scale for v in args.target], axis=args.axis,
                               perpendicular_to=args.perpendicular)]
         except ValueError as exc:
-            raise UsageError(f"--{str(exc).replace('perpendicular_to:', 'perpendicular:')}"
-                             ) from None
+            flag = str(exc).replace("perpendicular_to:", "perpendicular:")
+            raise UsageError("--" + flag.replace("position:", "target:", 1)) from None
     if not args.exact:
         try:
             targets = [_with_grasp_freedom(t, args.grasp, args.grasp_size / 1000.0,
                                            args.length / 1000.0, arm) for t in targets]
         except ValueError as exc:
             raise UsageError(f"--grasp: {exc}") from None
-    batch = solve_many(arm, targets)
-    if args.json:
-        doc = {
-            "manikin": arm.name, "arm": arm.side,
-            "frame": "shoulder frame: x lateral, y forward, z up; metres",
-            "solutions": [_solution_record(i, t, s, args.stages)
-                          for i, (t, s) in enumerate(zip(targets, batch, strict=True))],
-        }
-        json.dump(doc, sys.stdout, indent=2)
-        print()
-    else:
-        _print_table(arm, targets, batch, args.stages, sys.stdout)
+    _solve_and_print(arm, targets, args.stages, args.json, sys.stdout)
     return EXIT_OK
+
+
+def _solve_and_print(arm, targets, stages: bool, as_json: bool, out) -> None:
+    """Solve in chunks and print each as it is done: a long run streams its output and
+    shows its progress on stderr (a terminal's), instead of going quiet for minutes."""
+    from workbench.core.posture import solve_many
+
+    bar = _ProgressBar(len(targets) > _SOLVE_CHUNK)
+    if as_json:
+        head = {"manikin": arm.name, "arm": arm.side,
+                "frame": "shoulder frame: x lateral, y forward, z up; metres"}
+        out.write(json.dumps(head, indent=2)[:-2] + ',\n  "solutions": [')
+    else:
+        _print_table_head(arm, out)
+    n_ok = 0
+    for first in range(0, len(targets), _SOLVE_CHUNK):
+        chunk = targets[first:first + _SOLVE_CHUNK]
+        with _library_output_to_stderr():
+            batch = solve_many(arm, chunk)
+        n_ok += int(sum(s.converged for s in batch))
+        if as_json:
+            for i, (t, sol) in enumerate(zip(chunk, batch, strict=True), start=first):
+                record = json.dumps(_solution_record(i, t, sol, stages), indent=2)
+                out.write(("\n" if i == 0 else ",\n") + "    "
+                          + record.replace("\n", "\n    "))
+        else:
+            _print_table_rows(chunk, batch, first, stages, out)
+        out.flush()
+        bar(first + len(chunk), len(targets), "targets solved")
+    if as_json:
+        out.write("\n  ]\n}\n")
+    else:
+        print(f"{n_ok} of {len(targets)} targets reached within the joint limits.", file=out)
 
 
 # -- validate ---------------------------------------------------------------------------------
@@ -505,8 +634,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:  # `workbench` alone opens the window, as a desktop app does
         args = parser.parse_args(["gui"])
+    _readable_text_streams()
     try:
         return _COMMANDS[args.command](args)
+    except BrokenPipeError:  # the reader stopped (`| head`): nothing left to say
+        _silence_stdout()
+        return EXIT_CLOSED_PIPE
     except UsageError as exc:
         print(f"workbench: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

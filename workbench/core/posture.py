@@ -54,6 +54,7 @@ from workbench.core.transforms import (
 )
 
 __all__ = [
+    "MAX_TARGET_DISTANCE_M",
     "ORIENTATION_TOL_DEG",
     "POSITION_TOL_M",
     "STAGE_NAMES",
@@ -92,6 +93,12 @@ AT_LIMIT_TOL_RAD = np.radians(0.05)
 
 # ---------------------------------------------------------------------------------------
 # Targets and solutions
+#: How far from the shoulder a target may be (m, each coordinate). An arm reaches under
+#: 1 m; a kilometre is still solved (as out of reach) in ordinary floating point, while
+#: 1e300 m overflows the squares of the reach test.
+MAX_TARGET_DISTANCE_M = 1000.0
+
+
 # ---------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Target:
@@ -113,7 +120,12 @@ class Target:
     freedom: Freedom | None = None
 
     def __post_init__(self):
-        object.__setattr__(self, "position", check_finite(self.position, "position", (3,)))
+        position = check_finite(self.position, "position", (3,))
+        if np.abs(position).max() > MAX_TARGET_DISTANCE_M:
+            raise ValueError(
+                f"position: {np.abs(position).max():.3g} m from the shoulder; a target must lie "
+                f"within {MAX_TARGET_DISTANCE_M:g} m of it (an arm reaches under 1 m)")
+        object.__setattr__(self, "position", position)
         given = [n for n in ("axis", "perpendicular_to", "rotation")
                  if getattr(self, n) is not None]
         if len(given) > 1:

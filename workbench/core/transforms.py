@@ -44,10 +44,13 @@ def check_finite(value, name: str, shape: tuple[int, ...] | None = None) -> np.n
 def check_unit_vector(value, name: str) -> np.ndarray:
     """A finite, non-zero 3-vector, returned normalised."""
     v = check_finite(value, name, (3,))
-    norm = float(np.linalg.norm(v))
+    # Scaled by the largest component first: the squares of 1e200 overflow, of 1e-200 vanish.
+    largest = float(np.abs(v).max())
+    unit = v / largest if largest > 0.0 else v
+    norm = largest * float(np.linalg.norm(unit))
     if norm < 1e-9:
         raise ValueError(f"{name}: must be a non-zero vector, got {v.tolist()}")
-    return v / norm
+    return unit / float(np.linalg.norm(unit))
 
 
 def check_rotation(value, name: str, tol: float = 1e-6) -> np.ndarray:
