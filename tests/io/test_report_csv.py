@@ -139,6 +139,27 @@ def test_rfc4180_quoting_and_utf8(results, tmp_path):
     assert read_results_csv(path)[0]["point_label"] == 'Knob, "fine"\nsecond line; ö'
 
 
+@pytest.mark.parametrize("label", ['=HYPERLINK("http://x.invalid","click")', "+1+1",
+                                   "-2+3", "@SUM(A1:A9)", "\tTab", "\rReturn",
+                                   "'quoted already", "=1;-2"])
+def test_a_label_a_spreadsheet_would_run_is_written_as_text_and_reads_back(
+        results, tmp_path, label):
+    """OWASP's rule against CSV injection: a leading quote makes a spreadsheet show the
+    cell as text; reading the file back gives the label exactly as it was."""
+    results["points"][0]["label"] = label
+    results["cells"][0]["hands"][0]["clearance"]["parts_hit"] = ["=cmd|'/C calc'!A0", "-panel"]
+    path = tmp_path / "results.csv"
+    write_results_csv(results, path)
+    with open(path, encoding="utf-8", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert rows[0]["point_label"] == "'" + label
+    assert not any(v.startswith(("=", "+", "@")) for r in rows for k, v in r.items()
+                   if k not in ("point", "manikin") and not k.endswith(("_deg", "_mm")))
+    back = read_results_csv(path)
+    assert back[0]["point_label"] == label
+    assert back[0]["parts_hit"] == ["=cmd|'/C calc'!A0", "-panel"]
+
+
 def test_a_byte_order_mark_is_accepted(results, tmp_path):
     path = tmp_path / "results.csv"
     write_results_csv(results, path)

@@ -29,6 +29,11 @@ with its unit in the header (:data:`FIXED_COLUMNS`, in this order):
 - ``findings`` (``code:severity`` joined by ``; ``) and ``finding_reasons`` (joined by
   `` | ``).
 
+Text that a spreadsheet would run as a formula (a label starting with ``=``, ``+``, ``-``,
+``@``, a tab or a carriage return) is written after a single quote, as OWASP recommends
+against CSV injection; a text that starts with a quote gets one more, and
+:func:`read_results_csv` removes exactly one, so every text reads back as it was.
+
 Encoding: UTF-8 without a byte-order mark, RFC 4180 (the ``csv`` module: CRLF line ends,
 fields with commas, quotes or line breaks quoted). An empty field is a missing value
 (``null`` in the JSON); booleans are ``true`` / ``false``; floats are written with Python's
@@ -470,6 +475,22 @@ def _rows(results: Mapping) -> Iterable[dict[str, Any]]:
                    **_hand_row(hand)}
 
 
+#: What a spreadsheet takes for the start of a formula (OWASP, "CSV Injection"), and the
+#: quote that neutralises it; a text starting with the quote gets one more, so reading back
+#: removes exactly one.
+_FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r", "'")
+_TEXT_QUOTE = "'"
+
+
+def _neutralised(text: str) -> str:
+    """A label such as ``=HYPERLINK(...)`` written so that a spreadsheet shows it as text."""
+    return _TEXT_QUOTE + text if text.startswith(_FORMULA_STARTS) else text
+
+
+def _unneutralised(text: str) -> str:
+    return text[1:] if text.startswith(_TEXT_QUOTE) else text
+
+
 def _format(value) -> str:
     if value is None:
         return ""
@@ -477,9 +498,11 @@ def _format(value) -> str:
         return "true" if value else "false"
     if isinstance(value, float):
         return repr(value)
+    if isinstance(value, int):
+        return str(value)
     if isinstance(value, list):
-        return _PART_SEPARATOR.join(value)
-    return str(value)
+        return _PART_SEPARATOR.join(_neutralised(str(v)) for v in value)
+    return _neutralised(str(value))
 
 
 def write_results_csv(results: dict, path: os.PathLike | str) -> int:
@@ -523,16 +546,16 @@ def _parser(column: str) -> Callable[[str], Any]:
     if column in _BOOL_COLUMNS:
         return _parse_bool
     if column in _LIST_COLUMNS:
-        return lambda text: text.split(_PART_SEPARATOR)
+        return lambda text: [_unneutralised(t) for t in text.split(_PART_SEPARATOR)]
     if column in _INT_COLUMNS:
         return int
     if column in _STR_COLUMNS:
-        return str
+        return _unneutralised
     if column.endswith(("_deg", "_mm")):
         return float
     if column.startswith("rula_"):  # further RULA scores without a unit
         return lambda text: int(text) if text.lstrip("+-").isdigit() else float(text)
-    return str
+    return _unneutralised
 
 
 def read_results_csv(path: os.PathLike | str) -> list[dict[str, Any]]:
