@@ -26,6 +26,7 @@ machine.limit_blas_runtime()
 
 import bench_aims  # noqa: E402
 import bench_analysis  # noqa: E402
+import bench_big_product  # noqa: E402
 import bench_drag  # noqa: E402
 import bench_ik  # noqa: E402
 import bench_live  # noqa: E402
@@ -33,7 +34,8 @@ import validate_icl  # noqa: E402
 
 MODULES = (("bench_ik", bench_ik), ("validate_icl", validate_icl),
            ("bench_analysis", bench_analysis), ("bench_live", bench_live),
-           ("bench_drag", bench_drag), ("bench_aims", bench_aims))
+           ("bench_drag", bench_drag), ("bench_aims", bench_aims),
+           ("bench_big_product", bench_big_product))
 
 
 def main(argv=None) -> int:

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import os
 import random
+import re
 import shutil
 import struct
 import subprocess
@@ -22,8 +24,9 @@ import numpy as np
 import pytest
 from mesh_measures import enclosed_volume, is_closed, surface_area
 
+from workbench.io import _loader_runner
 from workbench.io import _mesh_clean as clean
-from workbench.io import _pymeshlab_runner
+from workbench.io import _mesh_sniff as sniff
 from workbench.io.meshes import (
     SUPPORTED_SUFFIXES,
     LoadedMesh,
@@ -556,7 +559,7 @@ def test_hanging_loader_is_stopped_at_the_timeout(converted, monkeypatch):
     def hang(job_file):
         return [sys.executable, "-c", "import time; time.sleep(60)"]
 
-    monkeypatch.setattr(_pymeshlab_runner, "_worker_argv", hang)
+    monkeypatch.setattr(_loader_runner, "_worker_argv", hang)
     # Only the timeout gives this message (the child would end after 60 s with no result,
     # which is another message): no clock needed.
     with pytest.raises(MeshError, match=r"knob\.x3d: the pymeshlab X3D loader did not finish"):
@@ -588,6 +591,265 @@ def test_importing_the_loader_pulls_in_no_backend_or_gui():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert out.stdout.strip() == "[]", out.stderr
+
+
+# --------------------------------------------------------------------------------------
+# Crashes, hangs and runaway memory (issue 11): every one costs a MeshError naming the
+# file, and the process goes on. The broken files are the shipped bottle with one change.
+
+
+def _bottle_with(tmp_path: Path, name: str, old: bytes, new: bytes) -> Path:
+    data = BOTTLE_STEP.read_bytes()
+    assert data.count(old) == 1, old
+    path = tmp_path / name
+    path.write_bytes(data.replace(old, new))
+    return path
+
+
+def test_step_that_crashes_opencascade_is_an_error_and_the_process_lives(tmp_path):
+    # One changed letter: OpenCASCADE segfaults on the unknown entity type.
+    path = _bottle_with(tmp_path, "vec7or.step", b"#716 = VECTOR(", b"#716 = VEC7OR(")
+    with pytest.raises(MeshError, match=r"vec7or\.step: the OpenCASCADE STEP reader crashed \(SIG"):
+        load_mesh(path)
+    assert len(load_mesh(BOTTLE_STEP).parts) == 2  # this process is still here and well
+
+
+def test_step_that_never_finishes_is_stopped_at_the_timeout(tmp_path):
+    # One coordinate made absurd: OpenCASCADE loops for minutes (past 400 s measured).
+    path = _bottle_with(
+        tmp_path, "huge.step", b"#79 = CARTESIAN_POINT('',(22.164177523777,29.509453365515,",
+        b"#79 = CARTESIAN_POINT('',(22.164177523777,1799999999999999999999.,",
+    )  # fmt: skip
+    with pytest.raises(MeshError, match=r"huge\.step: the OpenCASCADE STEP reader did not finish"):
+        load_mesh(path, timeout_s=3)
+
+
+def test_reader_over_its_memory_limit_names_the_limit():
+    # OpenCASCADE's libraries alone need more than 64 MB of address space.
+    with pytest.raises(
+        MeshError,
+        match=r"bottle_with_cap\.step: the OpenCASCADE STEP reader ran out of its 64 MB memory",
+    ):
+        load_mesh(BOTTLE_STEP, memory_limit_mb=64)
+
+
+_GROW_AND_CRASH = textwrap.dedent(
+    """
+    import json, os, resource, sys, time
+    limit = json.load(open(sys.argv[1]))["memory_limit_bytes"]
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    held = []
+    try:
+        while True:
+            held.append(bytearray(8 << 20))
+    except MemoryError:
+        time.sleep(1)  # a native reader stays at its limit a while before it gives up
+        os.abort()     # and dies of a signal, as OpenCASCADE does, saying nothing
+    """
+)
+
+
+def test_reader_that_crashes_at_its_memory_limit_is_out_of_memory_not_a_crash(monkeypatch):
+    monkeypatch.setattr(
+        _loader_runner, "_worker_argv", lambda job: [sys.executable, "-c", _GROW_AND_CRASH, job]
+    )
+    with pytest.raises(MeshError, match=r"ran out of its 256 MB memory limit") as info:
+        load_mesh(BOTTLE_STEP, memory_limit_mb=256)
+    assert "crashed" not in str(info.value)
+
+
+def test_opencascade_chatter_stays_out_of_our_output(tmp_path):
+    # A missing parenthesis: OpenCASCADE prints "**** ERR StepFile : Incorrect Syntax" to
+    # its process's stdout (C stdio, flushed at exit: so a fresh interpreter, not capfd)
+    # and reads the rest.
+    path = _bottle_with(
+        tmp_path, "syntax.step", b"#717 = DIRECTION('',(1.,0.));", b"#717 = DIRECTION('',(1.,0.);"
+    )
+    code = (
+        "import sys\n"
+        "from workbench.io.meshes import MeshError, load_mesh\n"
+        "try:\n"
+        f"    load_mesh({str(path)!r})\n"
+        "except MeshError:\n"
+        "    pass\n"
+        "print('done')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert out.stdout.strip() == "done", out.stdout + out.stderr
+    assert "StepFile" not in out.stderr
+
+
+def test_step_opencascade_reads_only_in_part_is_refused(tmp_path):
+    # The missing parenthesis again: OpenCASCADE drops the entity and what uses it, and
+    # says so only on its stdout; the loader reads that and refuses.
+    path = _bottle_with(
+        tmp_path, "syntax.step", b"#717 = DIRECTION('',(1.,0.));", b"#717 = DIRECTION('',(1.,0.);"
+    )
+    with pytest.raises(
+        MeshError, match=r"syntax\.step: OpenCASCADE found it damaged \(incorrect syntax in \d+ pl"
+    ):
+        load_mesh(path)
+
+
+def test_loader_worker_needs_no_workbench():
+    """The worker runs by path in a bare interpreter: a broken workbench install must not
+    look like a broken mesh file."""
+    import ast
+
+    source = Path(_loader_runner.__file__).with_name("_loader_worker.py").read_text()
+    imported = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            imported |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            imported.add(node.module.split(".")[0])
+    assert "workbench" not in imported
+    assert imported <= {"__future__", "json", "sys", "resource", "importlib", "pathlib",
+                        "numpy", "pymeshlab", "fast_simplification"}  # fmt: skip
+
+
+def _cut_in_half(path: Path, target: Path) -> Path:
+    lines = path.read_text().splitlines()
+    target.write_text("\n".join([*lines[: len(lines) // 2], "ENDSEC;", "END-ISO-10303-21;"]))
+    return target
+
+
+def test_step_cut_in_half_is_refused_not_read_in_part(tmp_path):
+    # Read as it is, OpenCASCADE returns 1 part of 5,300 faces instead of 2 of 31,448.
+    path = _cut_in_half(BOTTLE_STEP, tmp_path / "half.step")
+    with pytest.raises(MeshError, match=r"half\.step: the file refers to entity #\d+ .*truncated"):
+        load_mesh(path)
+
+
+def test_whole_steps_have_no_dangling_references():
+    steps = sorted(DATA.glob("*.step"))
+    assert len(steps) == 2
+    for path in steps:
+        assert sniff.check_step(path) is None, path
+
+
+def test_step_reference_check_ignores_names_and_comments(tmp_path):
+    path = tmp_path / "names.step"
+    path.write_text(
+        "ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n/* see #99 */\n"
+        "#1 = PRODUCT('Part #7','it''s #8','',(#2));\n#2 = PRODUCT_CONTEXT('',#1,'m');\n"
+        "ENDSEC;\nEND-ISO-10303-21;\n"
+    )
+    assert sniff.check_step(path) is None
+    path.write_text(path.read_text().replace("(#2)", "(#3)"))
+    assert "#3," in sniff.check_step(path)
+
+
+def _zip_3mf(path: Path, model: bytes) -> Path:
+    import zipfile
+
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        with zipfile.ZipFile(PANEL["3mf"]) as panel:
+            for name in panel.namelist():
+                if name != "3D/3dmodel.model":
+                    archive.writestr(name, panel.read(name))
+        with archive.open("3D/3dmodel.model", "w") as f:
+            f.write(model)
+    return path
+
+
+def _import_3mf_readers() -> None:
+    import lxml.etree  # noqa: F401
+    import networkx  # noqa: F401
+    import trimesh  # noqa: F401
+
+
+def test_3mf_zip_bomb_is_refused_before_it_is_decompressed(tmp_path):
+    import tracemalloc
+
+    header = b'<?xml version="1.0"?>\n<model unit="millimeter"><!-- '
+    path = _zip_3mf(tmp_path / "bomb.3mf", header + b" " * (300 << 20) + b"--></model>")
+    assert path.stat().st_size < 1 << 20  # 300 MB of XML in under 1 MB
+    _import_3mf_readers()  # their imports are not what is measured
+    tracemalloc.start()
+    try:
+        with pytest.raises(
+            MeshError,
+            match=r"bomb\.3mf: its entry '3D/3dmodel\.model' decompresses to 300\.0 MB, more th",
+        ):
+            load_mesh(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 20 << 20
+
+
+def test_3mf_entry_that_lies_about_its_size_is_refused_unexpanded(tmp_path):
+    """A small declared size with a bomb behind it: zipfile's one-call read() would expand
+    it all (220 MB here) before its CRC check fails; the check reads 1 MB at a time."""
+    import tracemalloc
+
+    path = _zip_3mf(tmp_path / "liar.3mf", b"<model>" + b" " * (100 << 20) + b"</model>")
+    data = bytearray(path.read_bytes())
+    central = data.rindex(b"PK\x01\x02")  # the model is the last entry written
+    assert data[central + 46 : central + 46 + 16] == b"3D/3dmodel.model"
+    struct.pack_into("<I", data, central + 24, 1000)  # its uncompressed size
+    path.write_bytes(bytes(data))
+    _import_3mf_readers()  # their imports are not what is measured
+    tracemalloc.start()
+    try:
+        with pytest.raises(MeshError, match=r"liar\.3mf: not a readable 3MF file: .*CRC"):
+            load_mesh(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 20 << 20
+
+
+def test_file_over_the_size_limit_is_refused_unread(tmp_path, monkeypatch):
+    from workbench.io import meshes
+
+    monkeypatch.setattr(meshes, "MAX_FILE_MB", 0.1)
+    with pytest.raises(MeshError, match=r"g1000_inner_knob_std\.stl: the file has 1 MB, more than"):
+        load_mesh(G1000_STL)
+
+
+@pytest.mark.parametrize("suffix", [".ply", ".off"])
+def test_header_counts_the_file_cannot_hold_are_refused(tmp_path, converted, suffix):
+    # Promise a thousand times the vertices: "element vertex N" (PLY), "N faces 0" (OFF).
+    count_line = rb"(element vertex )(\d+)" if suffix == ".ply" else rb"(OFF\s+)(\d+)"
+    forged, n = re.subn(
+        count_line,
+        lambda m: m[1] + str(int(m[2]) * 1000).encode(),
+        converted[suffix[1:]].read_bytes(),
+        count=1,
+    )
+    assert n == 1
+    path = tmp_path / f"forged{suffix}"
+    path.write_bytes(forged)
+    with pytest.raises(MeshError, match=rf"forged\{suffix}: its header promises \d+ vert"):
+        load_mesh(path)
+
+
+def test_gltf_buffer_that_is_a_named_pipe_is_refused_not_waited_for(tmp_path, converted):
+    import json
+
+    folder = tmp_path / "gltf"
+    shutil.copytree(converted["gltf"].parent, folder)
+    model = folder / "model.gltf"
+    tree = json.loads(model.read_text())
+    os.mkfifo(folder / "pipe.bin")
+    tree["buffers"][0]["uri"] = "pipe.bin"
+    model.write_text(json.dumps(tree))
+    with pytest.raises(MeshError, match=r"model\.gltf: its buffer 0 refers to 'pipe\.bin', which"):
+        load_mesh(model)
+
+
+def test_gltf_buffer_name_too_long_for_the_file_system_is_an_error(tmp_path, converted):
+    # Found by the fuzzer: a damaged data URI became a 2 kB file name (ENAMETOOLONG).
+    import json
+
+    model = tmp_path / "model.gltf"
+    tree = json.loads(converted["gltf"].read_text())
+    tree["buffers"][0]["uri"] = "A" * 2000
+    model.write_text(json.dumps(tree))
+    with pytest.raises(MeshError, match=r"model\.gltf: "):
+        load_mesh(model)
 
 
 # --------------------------------------------------------------------------------------

@@ -39,6 +39,39 @@ def _group_rows(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return order[starts], inverse
 
 
+#: Odd 64-bit multipliers of :func:`_group_rows_hashed`'s row hash (from SplitMix64).
+_HASH_MULTIPLIERS = np.array(
+    [0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB], dtype=np.uint64
+)
+
+
+def _group_rows_hashed(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Like :func:`_group_rows` but by one stable sort of a 64-bit hash of each row: the
+    same groups with the same first rows and row-to-group map up to the groups' numbering
+    (here in hash order); ``None`` if two different rows share a hash, which the caller
+    then resolves exactly. About 0.6 s against 1.0 s for the 2.6M vertices of an 874k-facet
+    STL (``tests/bench/bench_big_product.py``).
+    """
+    g = grid.view(np.uint64)  # two's complement: equal rows, equal words
+    m = _HASH_MULTIPLIERS
+    with np.errstate(over="ignore"):
+        key = g[:, 0] * m[0] + g[:, 1] * m[1] + g[:, 2] * m[2]
+        key ^= key >> np.uint64(31)
+    order = np.argsort(key, kind="stable")
+    ordered_key = key[order]
+    starts = np.empty(len(grid), dtype=bool)
+    starts[:1] = True
+    np.not_equal(ordered_key[1:], ordered_key[:-1], out=starts[1:])
+    inside = ~starts[1:]
+    for column in range(3):
+        values = grid[:, column][order]
+        if np.any(inside & (values[1:] != values[:-1])):
+            return None  # a hash collision inside a run: different rows, one hash
+    inverse = np.empty(len(grid), dtype=np.int64)
+    inverse[order] = np.cumsum(starts) - 1
+    return order[starts], inverse
+
+
 def merge_duplicate_vertices(
     vertices: np.ndarray, faces: np.ndarray, tol: float = MERGE_TOLERANCE_M
 ) -> tuple[np.ndarray, np.ndarray, int]:
@@ -70,7 +103,8 @@ def merge_duplicate_vertices(
     if n == 0:
         return vertices, faces.astype(np.int64), 0
     grid = np.round(vertices / tol).astype(np.int64)
-    first, inverse = _group_rows(grid)
+    grouped = _group_rows_hashed(grid)
+    first, inverse = grouped if grouped is not None else _group_rows(grid)
     # Renumber the groups by first appearance, so that a clean mesh comes back unchanged
     # and the output does not depend on how the groups happened to sort.
     order = np.argsort(first, kind="stable")

@@ -1,18 +1,26 @@
 """Cheap structural checks of mesh files, run before a library parses them.
 
 Some libraries accept broken files without complaint: trimesh returns an empty scene for a
-truncated ASCII STL, and pymeshlab loads the first part of a truncated 3DS. Formats that
-state their own length or end marker can be checked in microseconds, turning a silent
-half-mesh into a clear error. Each function returns a problem description, or None when
+truncated ASCII STL, pymeshlab loads the first part of a truncated 3DS and OpenCASCADE the
+first part of a STEP cut in half. Formats that state their own length, counts or end
+marker can be checked cheaply, turning a silent half-mesh into a clear error; the same
+checks bound the work a parser is asked to do (a header's counts must fit the file, a
+zip's entries must fit a limit). Each function returns a problem description, or None when
 the file looks whole; the caller adds the file name.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import pathlib
+import re
+import stat
 import struct
+import urllib.parse
 import xml.etree.ElementTree as ET
+import zipfile
+import zlib
 
 #: How far from either end of a file to look for a header or an end marker (bytes).
 _PEEK = 4096
@@ -52,13 +60,48 @@ def check_stl(path: pathlib.Path) -> str | None:
     return f"not an STL file: it does not start with 'solid' and {binary_problem}"
 
 
+#: A STEP string and a comment: '#12' inside either is no reference. An escaped quote
+#: ('') splits a string into two matches, which removes the same text.
+_STEP_STRING = re.compile(rb"'[^']*'")
+_STEP_COMMENT = re.compile(rb"/\*.*?\*/", re.S)
+_STEP_DEFINITION = re.compile(rb"#(\d+)\s*=")
+_STEP_REFERENCE = re.compile(rb"#(\d+)")
+
+
 def check_step(path: pathlib.Path) -> str | None:
-    """Check the ISO 10303-21 header and end marker of a STEP file."""
+    """Check the ISO 10303-21 header, the end marker and that every reference is defined.
+
+    A STEP cut short and given its end marker back (an interrupted copy, an editor that
+    saved half) still reads: OpenCASCADE drops whatever refers to the missing entities
+    and hands over the rest without a word (half of the bundled bottle loads as one part
+    of 5,300 faces instead of two of 31,448). Writers define every entity they refer to,
+    so one reference to an entity the file never defines is a sure sign of a damaged
+    file. The scan is three regular expressions over the DATA section: 2 ms for the
+    bundled bottle, 2-3 s for a 43 MB assembly that takes a minute to tessellate.
+    """
     head, tail, _ = _head_tail(path)
     if b"ISO-10303-21" not in head:
         return "not a STEP file: no ISO-10303-21 header at its start"
     if b"END-ISO-10303-21" not in tail:
         return "truncated STEP file: it does not end with END-ISO-10303-21"
+    data = path.read_bytes()
+    start = data.find(b"DATA;")
+    if start < 0:
+        return "not a STEP file: it has no DATA section"
+    body = _STEP_STRING.sub(b"", data[start:])
+    if b"/*" in body:
+        body = _STEP_COMMENT.sub(b"", body)
+    defined = set(_STEP_DEFINITION.findall(body))
+    missing = set(_STEP_REFERENCE.findall(body)) - defined
+    if missing:  # compared as numbers too: #012 and #12 are the same entity
+        missing = {int(n) for n in missing} - {int(n) for n in defined}
+    if missing:
+        first = min(missing)
+        others = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
+        return (
+            f"the file refers to entity #{first}{others}, which it never defines: it looks "
+            "truncated or damaged, and reading it would silently lose the shapes that use it"
+        )
     return None
 
 
@@ -84,6 +127,38 @@ def check_iges(path: pathlib.Path) -> str | None:
     return None
 
 
+def _counts_fit(promised: list[tuple[str, int, int]], available: int) -> str | None:
+    """Compare what a header promises with the bytes that follow it.
+
+    ``promised`` holds (what, count, least bytes each). Returns a problem or None.
+    """
+    needed = sum(count * each for _, count, each in promised)
+    if needed <= available:
+        return None
+    listed = " and ".join(f"{count} {what}" for what, count, _ in promised)
+    return (
+        f"its header promises {listed}, which take at least {needed} bytes, but only "
+        f"{available} follow the header: the file is truncated or its header is wrong"
+    )
+
+
+def check_off(path: pathlib.Path) -> str | None:
+    """Check that the counts an OFF header promises fit the file.
+
+    In text, a vertex takes at least 6 bytes (three numbers and their separators) and a
+    triangle at least 8 (``3 a b c``), so a header promising more than the file can hold
+    is refused before the parser sees it.
+    """
+    counts = off_counts(path)
+    if counts is None:
+        return None
+    n_vertices, n_faces = counts
+    if n_vertices < 0 or n_faces < 0:
+        return f"its header promises negative counts ({n_vertices} vertices, {n_faces} faces)"
+    size = path.stat().st_size
+    return _counts_fit([("vertices", n_vertices, 6), ("faces", n_faces, 8)], size)
+
+
 def off_counts(path: pathlib.Path) -> tuple[int, int] | None:
     """The vertex and face counts an OFF header promises, or None if it cannot be read.
 
@@ -105,6 +180,180 @@ def off_counts(path: pathlib.Path) -> tuple[int, int] | None:
         return int(tokens[1]), int(tokens[2])
     except (IndexError, ValueError):
         return None
+
+
+#: Bytes of one PLY scalar by type name (the PLY specification's names and numpy-style ones).
+_PLY_SIZES = {
+    "char": 1, "uchar": 1, "int8": 1, "uint8": 1,
+    "short": 2, "ushort": 2, "int16": 2, "uint16": 2,
+    "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
+    "double": 8, "float64": 8,
+}  # fmt: skip
+#: How far into a PLY file its ``end_header`` line must come (bytes).
+_PLY_HEADER_MAX = 1 << 16
+
+
+def check_ply(path: pathlib.Path) -> str | None:
+    """Check that the element counts a PLY header promises fit the file.
+
+    A binary element takes at least the bytes of its scalar properties plus the count of
+    each list; a text element at least two bytes (a digit and a separator) per property.
+    trimesh reads binary PLY by those counts, so this bounds its work by the file size.
+    """
+    with path.open("rb") as f:
+        head = f.read(_PLY_HEADER_MAX)
+    if not head.startswith(b"ply"):
+        return "not a PLY file: it does not start with 'ply'"
+    end = head.find(b"end_header")
+    if end < 0:
+        return f"not a complete PLY file: no end_header line in its first {_PLY_HEADER_MAX} bytes"
+    body_start = head.find(b"\n", end)
+    body_start = len(head) if body_start < 0 else body_start + 1
+    binary, elements = True, []
+    for line in head[:end].decode("ascii", "replace").splitlines():
+        words = line.split()
+        if not words:
+            continue
+        if words[0] == "format" and len(words) > 1:
+            binary = words[1] != "ascii"
+        elif words[0] == "element" and len(words) == 3:
+            try:
+                elements.append([words[1], int(words[2]), 0])
+            except ValueError:
+                return f"its header gives element {words[1]!r} the count {words[2]!r}"
+            if elements[-1][1] < 0:
+                return f"its header gives element {words[1]!r} a negative count"
+        elif words[0] == "property" and elements and len(words) >= 3:
+            scalar = words[2] if words[1] == "list" else words[1]
+            elements[-1][2] += _PLY_SIZES.get(scalar, 1) if binary else 2
+    available = path.stat().st_size - body_start
+    return _counts_fit([(f"{name} elements", count, each) for name, count, each in elements],
+                       max(available, 0))  # fmt: skip
+
+
+#: How much of a zip entry is decompressed at a time while checking it (bytes).
+_ZIP_CHUNK = 1 << 20
+
+
+def _mb(n_bytes: int) -> str:
+    return f"{n_bytes / 2**20:,.1f} MB"
+
+
+def check_zip_sizes(path: pathlib.Path, limit_bytes: int) -> str | None:
+    """Check a zip container's (3MF) entries before the parser decompresses them.
+
+    The declared sizes (the central directory's) must stay within ``limit_bytes``, each
+    and in all. That alone does not bound the work: :mod:`zipfile` stops *returning* an
+    entry's bytes at its declared size, but a one-call ``read()`` (what trimesh does)
+    first decompresses all the compressed data behind it (measured: an entry declaring
+    1,000 bytes with 100 MB behind it peaked at 220 MB before its CRC check failed).
+    So each entry is also decompressed here, 1 MB at a time, which stops at the
+    declared size and checks the CRC: 0.5 s for the 116 MB of XML of 1.3M triangles.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            entries = archive.infolist()
+            total = 0
+            for info in entries:
+                if info.file_size > limit_bytes:
+                    return (
+                        f"its entry {info.filename!r} decompresses to {_mb(info.file_size)}, "
+                        f"more than the {_mb(limit_bytes)} allowed (a damaged file or a zip bomb)"
+                    )
+                total += info.file_size
+            if total > limit_bytes:
+                return (
+                    f"its {len(entries)} entries decompress to {_mb(total)} in all, more than "
+                    f"the {_mb(limit_bytes)} allowed (a damaged file or a zip bomb)"
+                )
+            for info in entries:
+                with archive.open(info) as entry:
+                    while entry.read(_ZIP_CHUNK):
+                        pass
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError) as exc:
+        return f"not a readable 3MF file: its zip archive is damaged ({exc})"
+    except (OSError, ValueError, EOFError, RuntimeError, zlib.error) as exc:
+        return (
+            f"not a readable 3MF file: its zip archive cannot be read ({type(exc).__name__}: {exc})"
+        )
+    return None
+
+
+def _gltf_json(path: pathlib.Path) -> dict | str | None:
+    """The JSON of a glTF or GLB file, a problem if it is no JSON object, or None when
+    the GLB's binary header is broken (trimesh says how)."""
+    with path.open("rb") as f:
+        if path.suffix.lower() == ".glb":
+            head = f.read(20)
+            if len(head) < 20 or head[:4] != b"glTF":
+                return None
+            (length,) = struct.unpack_from("<I", head, 12)
+            text, where = f.read(length), "its JSON chunk"
+        else:
+            text, where = f.read(), "its text"
+    try:
+        tree = json.loads(text)
+    except UnicodeDecodeError as exc:
+        return f"not a glTF file: {where} is not UTF-8 ({exc.reason} at byte {exc.start})"
+    except ValueError as exc:
+        return f"not a glTF file: {where} is not valid JSON ({exc})"
+    if not isinstance(tree, dict):
+        return f"not a glTF file: {where} is JSON but not an object"
+    return tree
+
+
+def _resolved_like_trimesh(folder: pathlib.Path, uri: str) -> pathlib.Path | None:
+    """The file trimesh's resolver would open for ``uri``, or None if it opens none.
+
+    trimesh tries the name, the name without a leading slash and its last component,
+    each resolved (symbolic links too) inside the file's folder, and takes the first
+    that exists; names escaping the folder are refused.
+    """
+    name = uri.strip()
+    for candidate in (name, name.lstrip("/"), name.replace("\\", "/").rsplit("/", 1)[-1]):
+        try:
+            target = (folder / candidate).resolve()
+            if target.is_relative_to(folder) and target.exists():
+                return target
+        except (OSError, ValueError):  # a name too long, or with a NUL: no file
+            continue
+    return None
+
+
+def check_gltf_resources(path: pathlib.Path, limit_bytes: int) -> str | None:
+    """Check a glTF's JSON and the files it refers to (buffers, images) before trimesh.
+
+    JSON that does not parse is reported as such (trimesh's own message for it is a
+    ``FileNotFoundError`` naming a ``model.gltf`` that nobody asked for).
+
+    Each must be a regular file: a named pipe in the folder would block the reader
+    forever. All of them together must stay within ``limit_bytes``. Data URIs are part
+    of the file and bounded by its size; names trimesh will not open are its problem.
+    """
+    tree = _gltf_json(path)
+    if not isinstance(tree, dict):
+        return tree
+    folder = path.resolve().parent
+    total = 0
+    for kind in ("buffers", "images"):
+        items = tree.get(kind)
+        for i, item in enumerate(items if isinstance(items, list) else []):
+            uri = item.get("uri") if isinstance(item, dict) else None
+            if not isinstance(uri, str) or uri.startswith("data:"):
+                continue
+            targets = {_resolved_like_trimesh(folder, u) for u in (uri, urllib.parse.unquote(uri))}
+            for target in targets - {None}:
+                where = f"its {kind[:-1]} {i} refers to {uri!r}"
+                try:
+                    info = target.stat()
+                except OSError as exc:
+                    return f"{where}, which cannot be read: {exc.strerror or exc}"
+                if not stat.S_ISREG(info.st_mode):
+                    return f"{where}, which is not a regular file"
+                total += info.st_size
+    if total > limit_bytes:
+        return f"the files it refers to hold {_mb(total)}, more than the {_mb(limit_bytes)} allowed"
+    return None
 
 
 def check_3ds(path: pathlib.Path) -> str | None:

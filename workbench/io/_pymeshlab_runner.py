@@ -1,36 +1,30 @@
-"""Start :mod:`workbench.io._pymeshlab_worker` in a child process and read its answer.
+"""pymeshlab jobs (loading a file, decimating a mesh) in a child process.
 
-The child may crash, hang or print anything; this side only ever raises ``MeshError``
-(with a message naming the file) or returns arrays. The worker's timeout is a plain
-wall-clock limit enforced with :func:`subprocess.run`, which kills the child when it
-expires, so a hung loader costs at most ``timeout_s`` and never the application.
+A thin layer over :mod:`workbench.io._loader_runner`, which runs every native reader:
+it checks that pymeshlab is installed before a child is started, hands the arrays over
+through ``.npz`` files and adds the hint pymeshlab's most confusing failure needs.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import json
-import os
-import pathlib
-import signal
-import subprocess
-import sys
-import tempfile
 from collections.abc import Callable
 
 import numpy as np
 
-from workbench.io import _pymeshlab_worker as _protocol
+from workbench.io import _loader_runner
 
-_WORKER = pathlib.Path(__file__).with_name("_pymeshlab_worker.py")
+#: Default address-space limit of a pymeshlab child (bytes). Its import maps 0.35 GB;
+#: reading a 1.3M-face STL peaked at 1.0 GB, decimating it to 100k faces at 0.9 GB.
+MEMORY_LIMIT_BYTES = 4 * 2**30
 
-#: How many characters of the child's stderr go into an error message.
-_STDERR_TAIL = 400
 
-
-def _worker_argv(job_file: str) -> list[str]:
-    """The command that runs one job; a function so tests can swap in a hanging child."""
-    return [sys.executable, str(_WORKER), job_file]
+def _read_meshes(out: str, output: str) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    with np.load(out, allow_pickle=False) as data:
+        labels = [str(s) for s in data["labels"]]
+        return [
+            (label, data[f"vertices_{i}"], data[f"faces_{i}"]) for i, label in enumerate(labels)
+        ]
 
 
 def run_job(
@@ -40,14 +34,14 @@ def run_job(
     what: str,
     error: Callable[[str], Exception],
     inputs: dict[str, np.ndarray] | None = None,
+    memory_limit_bytes: int = MEMORY_LIMIT_BYTES,
 ) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """Run one worker job and return its meshes as ``(label, vertices, faces)``.
+    """Run one pymeshlab job and return its meshes as ``(label, vertices, faces)``.
 
     Parameters
     ----------
     job : dict
-        ``{"op": "load", "path": ...}`` or ``{"op": "decimate", "target_faces": ...}``;
-        the ``out`` (and, with ``inputs``, ``in``) file names are filled in here.
+        ``{"op": "load", "path": ...}`` or ``{"op": "decimate", "target_faces": ...}``.
     timeout_s : float
         Wall-clock limit for the child, in seconds.
     what : str
@@ -57,6 +51,8 @@ def run_job(
         prefixes the file or part name, so every message says what it was about.
     inputs : dict of str to ndarray, optional
         Arrays handed to the child through an ``.npz`` file.
+    memory_limit_bytes : int
+        Address-space limit for the child.
 
     Returns
     -------
@@ -64,55 +60,23 @@ def run_job(
     """
     if importlib.util.find_spec("pymeshlab") is None:
         raise error("pymeshlab is not installed, which this format needs: pip install pymeshlab")
-    with tempfile.TemporaryDirectory(prefix="workbench-pymeshlab-") as tmp:
-        out = os.path.join(tmp, "out.npz")
-        job = {**job, "out": out}
-        if inputs is not None:
-            job["in"] = os.path.join(tmp, "in.npz")
-            np.savez(job["in"], **inputs)
-        job_file = os.path.join(tmp, "job.json")
-        with open(job_file, "w", encoding="utf-8") as f:
-            json.dump(job, f)
-        try:
-            done = subprocess.run(
-                _worker_argv(job_file),
-                stdin=subprocess.DEVNULL,
-                capture_output=True,
-                timeout=timeout_s,
-                check=False,
+
+    def explained(problem: str) -> Exception:
+        if "Unknown format for load" in problem:
+            problem += (
+                " (pymeshlab loses some loaders when libopengl0 is missing; "
+                "on Debian/Ubuntu apt-get install libopengl0)"
             )
-        except subprocess.TimeoutExpired:
-            raise error(
-                f"the {what} did not finish within {timeout_s:g} s and was stopped; the "
-                "file may be corrupt or very large (raise timeout_s to wait longer)"
-            ) from None
-        except OSError as exc:
-            raise error(f"could not start the {what} process: {exc}") from exc
-        code = done.returncode
-        if code == 0 and os.path.exists(out):
-            with np.load(out) as data:
-                labels = [str(s) for s in data["labels"]]
-                return [
-                    (label, data[f"vertices_{i}"], data[f"faces_{i}"])
-                    for i, label in enumerate(labels)
-                ]
-        if code in (_protocol.EXIT_PYMESHLAB_ERROR, _protocol.EXIT_NO_BACKEND):
-            with open(out + ".error.json", encoding="utf-8") as f:
-                message = json.load(f)["message"]
-            if "Unknown format for load" in message:
-                message += (
-                    " (pymeshlab loses some loaders when libopengl0 is missing; "
-                    "on Debian/Ubuntu apt-get install libopengl0)"
-                )
-            raise error(f"the {what} reported: {message}")
-        if code < 0:
-            try:
-                name = signal.Signals(-code).name
-            except ValueError:
-                name = f"signal {-code}"
-            raise error(
-                f"the {what} crashed ({name}) reading it; the file is probably corrupt or "
-                "a variant pymeshlab cannot read"
-            )
-        tail = done.stderr.decode("utf-8", "replace").strip()[-_STDERR_TAIL:]
-        raise error(f"the {what} failed with exit status {code}: {tail or 'no message'}")
+        elif "Unable to open file" in problem:
+            problem += " (pymeshlab says so of a file it cannot parse: it is probably damaged)"
+        return error(problem)
+
+    return _loader_runner.run_job(
+        job,
+        _read_meshes,
+        timeout_s=timeout_s,
+        memory_limit_bytes=memory_limit_bytes,
+        what=what,
+        error=explained,
+        write_inputs=None if inputs is None else (lambda path: np.savez(path, **inputs)),
+    )

@@ -2,8 +2,9 @@
 
 Each part of a :class:`~workbench.core.scene.Layout` names a mesh file (with its units and
 placement) and optionally a node inside it. Files shared by several parts are read once.
-Large parts are replaced by a decimated copy for collision queries (pymeshlab's quadric edge
-collapse, :func:`workbench.io.meshes.decimate`); the original file is never changed.
+Large parts are replaced by a decimated copy for collision queries (quadric edge collapse by
+fast-simplification in a child process, :func:`workbench.io.meshes.decimate`); the original
+file is never changed.
 """
 
 from __future__ import annotations
@@ -19,6 +20,12 @@ __all__ = ["GeometryCache", "load_layout_geometry", "load_part_meshes"]
 
 #: Parts with more faces than this are checked against a decimated copy of this many faces.
 COLLISION_FACES = 50_000
+#: The stated tolerance of the collision answers (m): the copy's surface within this of the
+#: full one, so a clearance ("clear by d mm") within this of the full mesh's. Measured, not
+#: guaranteed (``docs/performance.md``, "A big product"): a 1.27M-face panel's copy within
+#: 1.6 mm, its clearances within 0.10 mm over 300 arm postures; a 1.08M-face knob's within
+#: 0.37 mm (``tests/io/test_decimate.py`` checks both kinds on real parts).
+COLLISION_TOLERANCE_M = 2e-3
 
 
 def _select(loaded: LoadedMesh, node: str | None, part_id: str):

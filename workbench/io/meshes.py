@@ -9,14 +9,21 @@ counted in :attr:`LoadedMesh.report`), the split into parts and the placement.
 Backends and why:
 
 - **trimesh** reads STL, OBJ, PLY, OFF, glTF/GLB and 3MF in-process (pure Python/numpy,
-  no crash risk; 3MF needs lxml and networkx).
-- **cascadio** (OpenCASCADE) reads STEP and IGES in-process into a GLB that trimesh
-  parses. It failed cleanly on empty, garbage and truncated files when measured, and it
-  is 0.2 s per file in-process against about 1.5 s in a fresh process.
-- **pymeshlab** reads 3DS, COLLADA, VRML, X3D and OpenCTM, which trimesh lacks, always in
-  a child process with a timeout: its loaders segfault, abort or hang on broken files
-  (``docs/stack.md``; a 3DS with bad face indices segfaults), and that must cost an error
-  message, not the application.
+  no crash risk; 3MF needs lxml and networkx). Its time and memory are bounded by
+  bounding its input before it parses: see :func:`_check_trimesh_input`.
+- **cascadio** (OpenCASCADE) reads STEP and IGES into a GLB that trimesh parses, in a
+  child process (:mod:`workbench.io._loader_runner`): one misspelt entity name in a STEP
+  segfaults OpenCASCADE, and an absurd coordinate makes it loop or allocate for minutes.
+  OpenCASCADE reads a damaged STEP in part without an error, so a STEP is refused when
+  it refers to entities it never defines (a file cut short; checked before the child
+  starts) or when OpenCASCADE's output says entities failed to parse.
+- **pymeshlab** reads 3DS, COLLADA, VRML, X3D and OpenCTM, which trimesh lacks, in a
+  child process too: its loaders segfault, abort or hang on broken files
+  (``docs/stack.md``; a 3DS with bad face indices segfaults).
+
+A child process has a wall-clock limit (:data:`LOAD_TIMEOUT_S`) and a memory limit
+(:data:`LOAD_MEMORY_LIMIT_MB`); a crash, a hang or a runaway allocation costs an error
+message, never the application.
 
 Coordinates are kept as the file stores them: no format's up-axis convention is applied
 (glTF's +Y up, COLLADA's ``up_axis``); orienting a product is the placement's job.
@@ -27,23 +34,28 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import importlib.metadata
 import importlib.util
 import io
 import os
 import pathlib
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from types import ModuleType
 
 import numpy as np
 
+from workbench.io import _loader_runner, _pymeshlab_runner
 from workbench.io import _mesh_clean as clean
 from workbench.io import _mesh_sniff as sniff
-from workbench.io import _pymeshlab_runner
 
 __all__ = [
     "DECIMATE_TIMEOUT_S",
+    "LOAD_MEMORY_LIMIT_MB",
     "LOAD_TIMEOUT_S",
+    "MAX_3MF_XML_MB",
+    "MAX_FILE_MB",
     "SUPPORTED_SUFFIXES",
     "UNITS_TO_M",
     "LoadedMesh",
@@ -55,11 +67,36 @@ __all__ = [
     "load_mesh",
 ]
 
-#: Wall-clock limit for one pymeshlab load (s). A 1.3M-face mesh loads in about 4 s.
+#: Wall-clock limit for one load in a child process (s): STEP and IGES through cascadio,
+#: the pymeshlab formats. A 1.3M-face mesh loads in pymeshlab in about 5 s; the bundled
+#: STEP assemblies take about 1 s in cascadio, a 43 MB one of 6.6M triangles 65 s.
 LOAD_TIMEOUT_S = 120.0
-#: Wall-clock limit for one decimation (s). 1.3M faces to 100k took 16-27 s.
+#: Memory (address-space) limit of one load in a child process (MiB). Measured peaks:
+#: the bundled STEPs 0.4-0.6 GB (most of it OpenCASCADE's code and threads), a 43 MB
+#: STEP assembly of 2,800 solids (6.6M triangles, 65 s) 1.0 GB, pymeshlab reading a
+#: 1.3M-face STL 1.0 GB. 4 GB fits four times that and stops a runaway reader (one
+#: absurd coordinate made OpenCASCADE grow past 6 GB in 400 s) before it takes a
+#: workstation's memory.
+LOAD_MEMORY_LIMIT_MB = 4096
+#: Largest mesh or CAD file read (MiB). trimesh parses in-process and needs up to about
+#: 20 times a file's size in memory (measured: a 380 MB ASCII STL of 1.3M triangles
+#: peaked at 2.6 GB, a 184 MB OBJ of 4.3M triangles at 1.7 GB, an 82 MB binary PLY of
+#: 4.3M triangles at 1.7 GB); 512 MB holds millions of triangles in any format, more than
+#: the analyses can use, and keeps the worst case to a few GB.
+MAX_FILE_MB = 512
+#: Most a 3MF's zip entries may decompress to, in all (MiB). A 3MF of 1.3M triangles
+#: holds 116 MB of XML and peaked at 2.3 GB while trimesh parsed it.
+MAX_3MF_XML_MB = 256
+#: Wall-clock limit for one decimation (s), for each of its child processes. A 1.27M-face
+#: part took 5.5-11.5 s to 50,000 faces on a loaded 2-core machine (pymeshlab alone 30-59 s).
 DECIMATE_TIMEOUT_S = 300.0
-
+#: fast-simplification's aggressiveness (its own default): its collapse threshold grows as
+#: ``1e-9 * (iteration + 3) ** aggression`` in squared working units.
+DECIMATE_AGGRESSION = 7.0
+#: The working unit of the decimation (m): the part is centred and scaled to millimetres
+#: first, because fast-simplification's thresholds are absolute; in metres its first pass
+#: would already accept errors of about a millimetre, in any order.
+DECIMATE_UNIT_M = 1e-3
 #: Metres per unit for every unit a file may be read in.
 UNITS_TO_M: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254}
 
@@ -381,14 +418,41 @@ def _scene_parts(scene, notes: list[str]) -> list[_RawPart]:
     return parts
 
 
-def _load_with_trimesh(path: pathlib.Path, suffix: str, timeout_s: float) -> _RawScene:
+def _check_trimesh_input(path: pathlib.Path, suffix: str) -> None:
+    """Refuse, before trimesh parses it, a file that would make it work without bound.
+
+    trimesh's parsers are pure Python and numpy: they cannot crash the process, and their
+    time and memory grow with the bytes they are given, at most about 20 times the input
+    in memory (measured: an ASCII STL 7x, OBJ 9-12x, binary PLY 21x, 3MF 20x its XML).
+    So bounding the input bounds them: every file is at most :data:`MAX_FILE_MB`
+    (checked first, for every format), a header's counts must fit the file (binary STL,
+    PLY, OFF: trimesh sizes its binary reads by them), a 3MF's zip entries must
+    decompress to at most :data:`MAX_3MF_XML_MB`, and a glTF's external buffers and
+    images must be regular files (not a named pipe) within :data:`MAX_FILE_MB`.
+    """
+    limit = MAX_FILE_MB * 2**20
+    check = {
+        ".stl": sniff.check_stl,
+        ".ply": sniff.check_ply,
+        ".off": sniff.check_off,
+        ".3mf": lambda p: sniff.check_zip_sizes(p, MAX_3MF_XML_MB * 2**20),
+        ".gltf": lambda p: sniff.check_gltf_resources(p, limit),
+        ".glb": lambda p: sniff.check_gltf_resources(p, limit),
+    }.get(suffix)
+    if check and (problem := check(path)):
+        raise _error(path, problem)
+
+
+def _load_with_trimesh(
+    path: pathlib.Path, suffix: str, timeout_s: float, memory_limit_mb: float
+) -> _RawScene:
+    """Read a format trimesh handles, in-process: its input is bounded first."""
     fmt = _FORMAT_NAMES[suffix]
     trimesh = _require("trimesh", "trimesh", path, fmt)
     if suffix == ".3mf":
         for module in ("lxml", "networkx"):
             _require(module, "lxml networkx", path, fmt)
-    if suffix == ".stl" and (problem := sniff.check_stl(path)):
-        raise _error(path, problem)
+    _check_trimesh_input(path, suffix)
     # OBJ objects ('o' lines) become scene nodes only when asked; they are the parts.
     kwargs = {"split_objects": True, "group_material": False} if suffix == ".obj" else {}
     try:
@@ -420,37 +484,64 @@ def _load_with_trimesh(path: pathlib.Path, suffix: str, timeout_s: float) -> _Ra
     return raw
 
 
-def _load_with_cascadio(path: pathlib.Path, suffix: str, timeout_s: float) -> _RawScene:
+def _installed_version(module: str, package: str, path: pathlib.Path, fmt: str) -> str:
+    """The version of a backend that runs in a child, without importing it here."""
+    if importlib.util.find_spec(module) is None:
+        raise _error(path, f"reading {fmt} needs the '{module}' package: pip install {package}")
+    try:
+        return importlib.metadata.version(package)
+    except importlib.metadata.PackageNotFoundError:
+        return ""
+
+
+#: What OpenCASCADE prints (to stdout) when entities of a STEP fail to parse or refer to
+#: ones that failed: the shapes that use them go missing without an error. Measured on
+#: mutated copies of the bundled bottle: every one that loaded with parts or faces missing
+#: printed such a line; the bundled and generated STEPs print none.
+_OCCT_STEP_FAILURES = re.compile(r"ERR Step\w* : ([A-Za-z ]+?) : Fails Count : (\d+)")
+
+
+def _load_with_cascadio(
+    path: pathlib.Path, suffix: str, timeout_s: float, memory_limit_mb: float
+) -> _RawScene:
+    """Tessellate a STEP or IGES with cascadio in a child process; parse its GLB here."""
     fmt = _FORMAT_NAMES[suffix]
     is_iges = fmt == "IGES"
-    cascadio = _require("cascadio", "cascadio", path, fmt)
+    version = _installed_version("cascadio", "cascadio", path, fmt)
     trimesh = _require("trimesh", "trimesh", path, fmt)
-    if not hasattr(cascadio, "load"):
-        raise _error(path, f"reading {fmt} needs cascadio >= 0.1: pip install -U cascadio")
     if problem := (sniff.check_iges if is_iges else sniff.check_step)(path):
         raise _error(path, problem)
-    try:
-        glb = cascadio.load(path.read_bytes(), file_type="iges" if is_iges else "step")
-    except Exception as exc:
-        raise _error(path, f"OpenCASCADE could not read it as {fmt}: {_describe(exc)}") from exc
-    if not glb:
+    glb, output = _loader_runner.run_job(
+        {"op": "cascadio", "path": str(path.resolve()), "file_type": "iges" if is_iges else "step"},
+        lambda out, output: (pathlib.Path(out).read_bytes(), output),
+        timeout_s=timeout_s,
+        memory_limit_bytes=int(memory_limit_mb * 2**20),
+        what=f"OpenCASCADE {fmt} reader",
+        error=lambda problem: _error(path, problem),
+    )
+    if not is_iges and (failures := _OCCT_STEP_FAILURES.findall(output)):
+        found = ", ".join(
+            f"{kind.strip().lower()} in {_count(int(n), 'place', 'places')}" for kind, n in failures
+        )
         raise _error(
             path,
-            f"OpenCASCADE could not read it as {fmt} (cascadio returned nothing; the file "
-            "is corrupt, truncated or holds no shapes)",
+            f"OpenCASCADE found it damaged ({found}) and would read it with the shapes there "
+            "missing; export it again from the CAD tool",
         )
     try:
         scene = trimesh.load_scene(io.BytesIO(glb), file_type="glb", process=False)
     except Exception as exc:
         problem = f"cascadio's tessellation could not be parsed: {_describe(exc)}"
         raise _error(path, problem) from exc
-    raw = _RawScene(parts=[], backend=f"cascadio {getattr(cascadio, '__version__', '')}".strip())
+    raw = _RawScene(parts=[], backend=f"{f'cascadio {version}'.strip()} (in a child process)")
     raw.parts = _scene_parts(scene, raw.notes)
     raw.declared_units, raw.unit_source = _UNITS_FIXED_BY_READER[suffix]
     return raw
 
 
-def _load_with_pymeshlab(path: pathlib.Path, suffix: str, timeout_s: float) -> _RawScene:
+def _load_with_pymeshlab(
+    path: pathlib.Path, suffix: str, timeout_s: float, memory_limit_mb: float
+) -> _RawScene:
     fmt = _FORMAT_NAMES[suffix]
     check = {".3ds": sniff.check_3ds, ".ctm": sniff.check_ctm}.get(suffix)
     if check and (problem := check(path)):
@@ -473,6 +564,7 @@ def _load_with_pymeshlab(path: pathlib.Path, suffix: str, timeout_s: float) -> _
         timeout_s=timeout_s,
         what=f"pymeshlab {fmt} loader",
         error=lambda problem: _error(path, problem),
+        memory_limit_bytes=int(memory_limit_mb * 2**20),
     )
     raw.parts = [
         _RawPart(label or path.stem, vertices, faces)
@@ -482,7 +574,7 @@ def _load_with_pymeshlab(path: pathlib.Path, suffix: str, timeout_s: float) -> _
     return raw
 
 
-_LOADERS: dict[str, Callable[[pathlib.Path, str, float], _RawScene]] = {
+_LOADERS: dict[str, Callable[[pathlib.Path, str, float, float], _RawScene]] = {
     "trimesh": _load_with_trimesh,
     "cascadio": _load_with_cascadio,
     "pymeshlab": _load_with_pymeshlab,
@@ -591,6 +683,12 @@ def _check_readable(path: pathlib.Path) -> None:
         raise _error(path, f"cannot be read: {exc.strerror or exc}") from exc
     if size == 0:
         raise _error(path, "the file is empty (0 bytes)")
+    if size > MAX_FILE_MB * 2**20:
+        raise _error(
+            path,
+            f"the file has {size / 2**20:.0f} MB, more than the {MAX_FILE_MB} MB the "
+            "workbench reads (MAX_FILE_MB); decimate it in a CAD or mesh tool first",
+        )
 
 
 def _scaled_parts(
@@ -604,6 +702,13 @@ def _scaled_parts(
     parts = [p for p in parts if len(p.faces)]
     if not parts:
         raise _error(path, f"contains no triangles (read as {_FORMAT_NAMES[suffix]})")
+    for part in parts:
+        # A damaged file can make a reader hand over 2-D points or ragged faces.
+        for what, array in (("vertices", part.vertices), ("faces", part.faces)):
+            shape = np.shape(array)
+            if len(shape) != 2 or shape[1] != 3:
+                problem = f"part {part.name!r} has {what} of shape {shape}, not (n, 3)"
+                raise _error(path, f"{problem}; the file is damaged")
     bad = sum(int((~np.isfinite(p.vertices)).any(axis=1).sum()) for p in parts)
     if bad:
         counted = _count(bad, "vertex has", "vertices have")
@@ -634,6 +739,7 @@ def load_mesh(
     split: str = "auto",
     *,
     timeout_s: float = LOAD_TIMEOUT_S,
+    memory_limit_mb: float = LOAD_MEMORY_LIMIT_MB,
 ) -> LoadedMesh:
     """Read a mesh or CAD file into clean, named triangle meshes in metres.
 
@@ -659,7 +765,11 @@ def load_mesh(
         the whole mesh split into connected components named ``<stem>_<i>``, in the
         order of their first face. ``"none"``: one part named after the stem.
     timeout_s : float
-        Wall-clock limit for a pymeshlab loader (the only backend run in a child).
+        Wall-clock limit (s) for a reader run in a child process: cascadio for STEP and
+        IGES, pymeshlab for 3DS, COLLADA, VRML, X3D and OpenCTM.
+    memory_limit_mb : float
+        Memory (address-space) limit (MiB) for such a child. The formats trimesh reads
+        in-process are bounded by their input instead (:data:`MAX_FILE_MB`).
 
     Returns
     -------
@@ -670,10 +780,12 @@ def load_mesh(
     Raises
     ------
     MeshError
-        For a missing, empty, unreadable, truncated or unsupported file, a crashed or
-        hung loader, a missing backend (naming what to pip install), non-finite
-        coordinates, a file without triangles, or a bad argument. The message names the
-        file and the problem.
+        For a missing, empty, unreadable, truncated or unsupported file, one larger than
+        :data:`MAX_FILE_MB` or whose header promises more than it holds, a STEP that
+        refers to entities it never defines or that OpenCASCADE reads only in part, a
+        crashed loader or one that ran past its time or memory limit, a missing backend
+        (naming what to pip install), non-finite coordinates, a file without triangles,
+        or a bad argument. The message starts with the file and says what the problem is.
 
     Notes
     -----
@@ -707,7 +819,7 @@ def load_mesh(
                 f"{fixed!r}; leave units=None",
             )
 
-    raw = _LOADERS[SUPPORTED_SUFFIXES[suffix]](path, suffix, timeout_s)
+    raw = _LOADERS[SUPPORTED_SUFFIXES[suffix]](path, suffix, timeout_s, memory_limit_mb)
     report = [f"read as {_FORMAT_NAMES[suffix]} by {raw.backend}"]
     report += raw.notes
 
@@ -792,10 +904,17 @@ def decimate(
 ) -> MeshPart:
     """A copy of ``part`` with at most ``target_faces`` faces, for display or collision.
 
-    Uses pymeshlab's quadric edge collapse with planar quadrics, in a child process with
-    a timeout: VTK's vtkQuadricDecimation stalls on the exactly flat faces CAD is full
-    of (``docs/stack.md``), and a pymeshlab crash must not take the application down.
-    Boundaries are preserved when that still reaches the target.
+    Quadric edge collapse by fast-simplification (the decimator trimesh uses), run in a
+    child process with a timeout, on the part centred and in millimetres
+    (:data:`DECIMATE_UNIT_M`). A child and not this process: the library keeps its mesh
+    in global variables (two threads decimating at once would mix them), holds the GIL
+    for the whole simplification (a worker thread doing it froze the GUI thread for
+    2.7 s on a 1M-face part), and cannot be stopped from outside; the child costs its
+    start and the arrays' copy (well under a second for 1M faces), and a worker thread
+    waiting for it leaves the GUI thread free (a 0.03 s stall, measured). Where fast-simplification
+    stops above the target (its collapses must keep every angle above 2.6 deg, which
+    long thin CAD strips can block), pymeshlab's quadric edge collapse with planar
+    quadrics finishes the job from that much smaller mesh, in its own child.
 
     Parameters
     ----------
@@ -805,19 +924,25 @@ def decimate(
     target_faces : int
         Upper bound on the faces of the result, at least 4.
     timeout_s : float
-        Wall-clock limit for the decimation.
+        Wall-clock limit for each child (the decimation, and pymeshlab's if needed).
 
     Returns
     -------
     MeshPart
         Same name and colour; the shape is approximated, so keep the full mesh for the
-        final exact checks.
+        final exact checks. Quadric decimation minimises the error, it does not cap it:
+        the stated tolerance is measured (``docs/performance.md``, "A big product";
+        :data:`workbench.io.geometry.COLLISION_TOLERANCE_M`, 2 mm): a 1.27M-face panel
+        cut to 50,000 faces moved its surface by up to 1.6 mm (sampled Hausdorff
+        distance; pymeshlab alone 0.75 mm), and the arm's clearance to it by at most
+        0.10 mm over 300 postures near it (pymeshlab alone 0.21 mm).
 
     Raises
     ------
     MeshError
-        When pymeshlab is missing or crippled, crashes, runs out of time or cannot reach
-        the target; the message names the part.
+        When fast-simplification is missing, crashes, runs out of time or returns no
+        faces, or when it stops above the target and pymeshlab is missing, fails or
+        cannot reach it either; the message names the part.
     """
     if not isinstance(part, MeshPart):
         raise TypeError(f"decimate needs a MeshPart, got {type(part).__name__}")
@@ -831,18 +956,60 @@ def decimate(
     def error(problem: str) -> MeshError:
         return MeshError(f"part {part.name!r}: decimating to {target_faces} faces: {problem}")
 
-    meshes = _pymeshlab_runner.run_job(
-        {"op": "decimate", "target_faces": int(target_faces)},
-        timeout_s=timeout_s,
-        what="pymeshlab decimation",
-        error=error,
-        inputs={"vertices": part.vertices, "faces": part.faces},
+    centre = 0.5 * (part.vertices.min(axis=0) + part.vertices.max(axis=0))
+    scale = 1.0 / DECIMATE_UNIT_M
+    vertices, faces = _fast_simplify(
+        (part.vertices - centre) * scale, part.faces, int(target_faces), timeout_s, error
     )
-    _, vertices, faces = meshes[0]
     if len(faces) > target_faces:
-        raise error(f"pymeshlab stopped at {len(faces)} faces")
+        meshes = _pymeshlab_runner.run_job(
+            {"op": "decimate", "target_faces": int(target_faces)},
+            timeout_s=timeout_s,
+            what=f"pymeshlab decimation (fast-simplification stopped at {len(faces)} faces)",
+            error=error,
+            inputs={"vertices": vertices, "faces": faces},
+        )
+        _, vertices, faces = meshes[0]
+        if len(faces) > target_faces:
+            raise error(f"pymeshlab stopped at {len(faces)} faces")
+    if len(faces) == 0:
+        raise error("the decimation left no faces")
     vertices, faces, _ = clean.remove_unreferenced_vertices(vertices, faces)
-    return MeshPart(part.name, vertices, faces, part.colour)
+    try:
+        return MeshPart(part.name, vertices / scale + centre, faces, part.colour)
+    except ValueError as exc:
+        raise error(f"the decimation returned a broken mesh ({exc})") from None
+
+
+def _fast_simplify(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    target_faces: int,
+    timeout_s: float,
+    error: Callable[[str], MeshError],
+) -> tuple[np.ndarray, np.ndarray]:
+    """fast-simplification's quadric edge collapse in a child process, with the native
+    readers' time and memory limits (:mod:`workbench.io._loader_runner`);
+    ``(vertices (k, 3) float64, faces (m, 3) int64)``, ``m`` possibly above the target."""
+    if importlib.util.find_spec("fast_simplification") is None:
+        raise error("fast-simplification is not installed: pip install fast-simplification")
+    arrays = {"vertices": np.ascontiguousarray(vertices, dtype=np.float64),
+              "faces": np.ascontiguousarray(faces, dtype=np.int64)}
+
+    def read(out: str, _output: str) -> tuple[np.ndarray, np.ndarray]:
+        with np.load(out, allow_pickle=False) as data:
+            return data["vertices_0"], data["faces_0"].astype(np.int64)
+
+    return _loader_runner.run_job(
+        {"op": "simplify", "target_faces": int(target_faces),
+         "aggression": float(DECIMATE_AGGRESSION)},
+        read,
+        timeout_s=timeout_s,
+        memory_limit_bytes=LOAD_MEMORY_LIMIT_MB * 2**20,
+        what="fast-simplification decimation",
+        error=error,
+        write_inputs=lambda path: np.savez(path, **arrays),
+    )
 
 
 def file_sha256(path: os.PathLike | str) -> str:
