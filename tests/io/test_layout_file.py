@@ -51,7 +51,22 @@ from workbench.io.layout_file import (
     save_session,
     validate_file,
 )
-from workbench.io.layout_schema import LAYOUT_SCHEMA, SESSION_SCHEMA
+from workbench.io.layout_schema import (
+    ANGLE_LIMIT_DEG,
+    BODY_LIMIT_MM,
+    COUNT_LIMITS,
+    DEPTH_LIMIT,
+    DESCRIPTION_LIMIT_CHARS,
+    DIRECTION_LIMIT,
+    DOCUMENT_VALUES_LIMIT,
+    LAYOUT_SCHEMA,
+    LAYOUT_VALUES_LIMIT,
+    PATH_LIMIT_CHARS,
+    POSITION_LIMIT_MM,
+    SESSION_SCHEMA,
+    SIZE_LIMIT_MM,
+    TEXT_LIMIT_CHARS,
+)
 from workbench.io.meshes import file_sha256
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -359,7 +374,7 @@ def test_model_level_problems_are_named_as_the_file_names_them(tmp_path):
     path.write_text(json.dumps(doc).replace('"HUGE"', "1e400"))
     problems = validate_file(path, check_meshes=False)
     assert problems == [
-        "points[0].primitive.length_mm: must be finite, got inf",
+        "points[0].primitive.length_mm: must be <= 10000, got 1e+400",
         "points[1].primitive.rotation: must be orthonormal (a rotation matrix)",
     ]
 
@@ -410,7 +425,15 @@ def test_a_custom_anthropometry_that_is_inconsistent_is_refused(tmp_path):
         (b'{"format": "ergonomics-workbench-layout", "format": "x"}',
          "is not valid for the workbench: the key 'format' appears twice in one object"),
         (b"[" * 100_000 + b"]" * 100_000, "is nested too deeply"),
-        (b'{"v": ' + b"1" * 5000 + b"}", "is not valid JSON"),
+        (b'{"v": ' + b"1" * 5000 + b"}",
+         "is not valid for the workbench: it holds an integer of more than 4300 digits"),
+        (b'{"v": 1e99999999999999999999}',
+         "is not valid for the workbench: the number 1e99999999999999999999 is too large"),
+        ('{"format": "ergonomics-workbench-layout", "version": 1}'.encode("utf-16"),
+         "is UTF-16 text; the workbench reads UTF-8 JSON (save it as UTF-8)"),
+        (b'{"format": "ergonomics-workbench-layout", "version": 1, "units": '
+         + b"[" * 70 + b"]" * 70 + b"}",
+         "is nested more than 64 levels deep (at units[0][0]"),
     ],
 )
 def test_broken_files_give_one_clear_message(tmp_path, content, message):
@@ -549,7 +572,7 @@ def test_session_results_that_are_not_json_leave_the_old_file(tmp_path, layout):
         ({"when": object()}, "results.when: a object is not JSON"),
         ({1: "a"}, "results: key 1 is not a string"),
         ({"x": float("inf")}, "results.x: inf is not a JSON number"),
-        ({"s": "\ud800"}, "contains text that is not valid Unicode"),
+        ({"s": "\ud800"}, "results.s: is not valid text: a lone surrogate \\ud800"),
     ]:
         with pytest.raises(LayoutFileError) as info:
             save_session(Session(layout, results), path)
@@ -557,7 +580,7 @@ def test_session_results_that_are_not_json_leave_the_old_file(tmp_path, layout):
         assert path.read_bytes() == before and listing(tmp_path) == files
 
 
-@pytest.mark.parametrize("victim", ["write", "fsync", "replace", "chmod"])
+@pytest.mark.parametrize("victim", ["write", "fsync", "replace", "fchmod"])
 def test_an_os_error_during_the_write_leaves_the_old_file(tmp_path, layout, saved, monkeypatch,
                                                           victim):
     path, before, files = saved
@@ -859,3 +882,185 @@ def test_mutated_documents_never_crash_the_reader(tmp_path, layout):
             else:
                 save_layout(check.document, again)
             assert load_document(again) == check.document
+
+
+# ---------------------------------------------------------------------------------------
+# Limits: refused early, by field and limit; whatever loads saves, whatever saves loads
+# ---------------------------------------------------------------------------------------
+def _forbid(monkeypatch, name: str) -> None:
+    def expensive(*args, **kwargs):
+        raise AssertionError(f"{name} ran on a file that the limits refuse")
+
+    monkeypatch.setattr(lf, name, expensive)
+
+
+def test_a_file_over_the_size_limit_is_refused_unparsed(tmp_path, monkeypatch):
+    path = write_json(tmp_path / "big.json", good_doc())
+    monkeypatch.setattr(lf, "MAX_FILE_BYTES", path.stat().st_size - 1)
+    _forbid(monkeypatch, "_parse")
+    assert check_file(path).problems == (
+        f"is too large for a layout or session file ({path.stat().st_size} bytes; the limit "
+        f"is {path.stat().st_size - 1})",)
+
+
+@pytest.mark.parametrize("key", list(COUNT_LIMITS))
+def test_too_many_items_are_refused_before_the_schema(tmp_path, monkeypatch, key):
+    n = COUNT_LIMITS[key] + 1
+    doc = minimal_doc(**{key: [{}] * n})
+    path = write_json(tmp_path / "many.json", doc)
+    _forbid(monkeypatch, "_schema_problems")
+    assert validate_file(path) == [
+        f"{key}: {n} {key}, more than a layout may have (the limit is {COUNT_LIMITS[key]})"]
+    session = write_json(tmp_path / "s.json", {"format": SESSION_FORMAT, "version": 1,
+                                               "layout": doc})
+    assert validate_file(session)[0].startswith(f"layout.{key}: {n} {key}, more than")
+
+
+def test_too_many_values_are_refused_before_the_schema(tmp_path, monkeypatch):
+    doc = good_doc()
+    doc["points"][0]["primitive"]["centre_mm"] = [0] * LAYOUT_VALUES_LIMIT
+    path = write_json(tmp_path / "values.json", doc)
+    _forbid(monkeypatch, "_schema_problems")
+    assert validate_file(path) == [
+        f"has more than {LAYOUT_VALUES_LIMIT} values outside its results and view, more than a "
+        "layout at the limits of its lists (1000 meshes, 5000 parts, 1000 points, 100 manikins)"]
+
+
+def test_a_session_of_too_many_values_is_refused_before_the_schema(tmp_path, monkeypatch):
+    doc = {"format": SESSION_FORMAT, "version": 1, "layout": minimal_doc(),
+           "results": {"a": [0] * DOCUMENT_VALUES_LIMIT}}
+    path = write_json(tmp_path / "zeros.json", doc)
+    _forbid(monkeypatch, "_schema_problems")
+    assert validate_file(path) == [
+        f"has more than {DOCUMENT_VALUES_LIMIT} values, more than a workbench file holds"]
+
+
+def test_a_deep_view_is_refused_at_load_not_at_save(tmp_path, layout):
+    """A session whose view nests past the limit cannot be opened, and none is written."""
+    deep: object = 1
+    for _ in range(DEPTH_LIMIT - 1):  # in the session object and its view: 1 level too deep
+        deep = [deep]
+    with pytest.raises(LayoutFileError) as info:
+        save_session(Session(layout, None, {"v": deep}), tmp_path / "s.json")
+    assert f"cannot be saved: is nested more than {DEPTH_LIMIT} levels deep (at view.v[0]" in str(
+        info.value)
+    assert not (tmp_path / "s.json").exists()
+    save_session(Session(layout, None, {"v": deep[0]}), tmp_path / "s.json")  # at the limit
+    assert load_session(tmp_path / "s.json").view == {"v": deep[0]}
+
+
+@pytest.mark.parametrize(("where", "value", "message"), [
+    (("points", 0, "primitive", "centre_mm", 0), POSITION_LIMIT_MM + 0.001,
+     f"points[0].primitive.centre_mm[0]: must be <= {POSITION_LIMIT_MM}, got 100000.001"),
+    (("manikins", 0, "position_mm"), [0, 0, -1e300],
+     f"manikins[0].position_mm[2]: must be >= -{POSITION_LIMIT_MM}, got -1e+300"),
+    (("meshes", 0, "placement"), {"position_mm": [0, 0, 1e308]},
+     "meshes[0].placement.position_mm[2]: must be <= 100000, got 1e+308"),
+    (("points", 0, "primitive", "length_mm"), SIZE_LIMIT_MM + 1,
+     f"points[0].primitive.length_mm: must be <= {SIZE_LIMIT_MM}, got 10001"),
+    (("points", 0, "task"), {"kind": "push", "distance_mm": 1e200},
+     "points[0].task.distance_mm: must be <= 10000, got 1e+200"),
+    (("points", 0, "task"), {"kind": "turn", "angle_deg": -(10**400)},
+     f"points[0].task.angle_deg: must be >= -{ANGLE_LIMIT_DEG}, got a number of 401 digits"),
+    (("points", 0, "task"), {"kind": "turn", "direction": [10**400, 0, 0]},
+     f"points[0].task.direction[0]: must be <= {DIRECTION_LIMIT}, got a number of 401 digits"),
+    (("manikins", 0, "heading_deg"), 3601, "manikins[0].heading_deg: must be <= 3600, got 3601"),
+    (("points", 0, "label"), "x" * (TEXT_LIMIT_CHARS + 1),
+     f"points[0].label: must be at most {TEXT_LIMIT_CHARS} characters long, got 1001"),
+    (("description",), "x" * (DESCRIPTION_LIMIT_CHARS + 1),
+     f"description: must be at most {DESCRIPTION_LIMIT_CHARS} characters long, got 100001"),
+    (("meshes", 0, "path"), "p" * (PATH_LIMIT_CHARS + 1),
+     f"meshes[0].path: must be at most {PATH_LIMIT_CHARS} characters long, got 4097"),
+    (("parts", 0, "name"), "tab\there",
+     'parts[0].name: must not contain a control character (tab, newline, escape...); found '
+     '"\\t" at character 3'),
+    (("points", 0, "id"), "k\n",
+     'points[0].id: must not contain a control character (tab, newline, escape...); found '
+     '"\\n" at character 1'),
+    (("meshes", 0, "path"), "panel\u0000.stl",
+     'meshes[0].path: must not contain a control character (tab, newline, escape...); found '
+     '"\\u0000" at character 5'),
+    (("description",), "ok\n\tso far\x1b[2J",
+     "description: must not contain a control character other than a tab or a line break; "
+     'found "\\u001b" at character 10'),
+    (("points", 0, "label"), "Kn\udc80b",
+     "points[0].label: is not valid text: a lone surrogate \\udc80 at character 2"),
+])
+def test_values_beyond_the_limits_are_refused_naming_field_and_limit(tmp_path, meshes, where,
+                                                                      value, message):
+    doc = good_doc(meshes["panel"].as_posix())
+    target = doc
+    for key in where[:-1]:
+        target = target[key]
+    target[where[-1]] = value
+    path = tmp_path / "limit.json"
+    path.write_text(json.dumps(doc), "utf-8")  # surrogates as escapes, as a file has them
+    problems = validate_file(path)
+    assert len(problems) == 1 and problems[0].startswith(message), problems
+
+
+def test_a_description_may_span_lines_and_a_body_is_bounded(tmp_path, meshes):
+    doc = good_doc(meshes["panel"].as_posix())
+    doc["description"] = "first line\n\tsecond line"
+    a = anthro.preset("50M").to_dict()
+    body = {(k[:-2] + "_mm" if k.endswith("_m") else k): (v * 1000 if k.endswith("_m") else v)
+            for k, v in a.items()}
+    doc["manikins"].append({"id": "odd", "anthropometry": dict(body, forearm_mm=1e300)})
+    problems = validate_file(write_json(tmp_path / "d.json", doc))
+    assert problems == [f"manikins[1].anthropometry.forearm_mm: must be <= {BODY_LIMIT_MM}, "
+                        "got 1e+300"]
+
+
+def test_a_key_that_is_not_text_is_named_escaped(tmp_path, layout):
+    path = tmp_path / "s.json"
+    save_session(Session(layout, None, {"ok": 1}), path)
+    path.write_text(path.read_text("utf-8").replace('"ok"', '"\\ud800"'), "utf-8")
+    assert validate_file(path) == [
+        'view["\\ud800"]: the key is not valid text: a lone surrogate \\ud800 at character 0 '
+        "(a half of a UTF-16 pair, which no character is)"]
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda p: dataclasses.replace(p, label="tab\there"),
+     'points[0].label: must not contain a control character'),
+    (lambda p: dataclasses.replace(p, label="\ud800"),
+     "points[0].label: is not valid text: a lone surrogate \\ud800"),
+    (lambda p: dataclasses.replace(p, primitive=Cylinder([0, 0.4, 1], [0, -1, 0], 12.0, 0.02)),
+     f"points[0].primitive.radius_mm: must be <= {SIZE_LIMIT_MM}, got 12000"),
+])
+def test_saving_refuses_what_loading_would_and_names_it(tmp_path, layout, saved, edit, message):
+    """A model the file would not hold (the model allows a 12 m radius; the file does not) is
+    refused before a byte is written, naming the field: whatever saves, loads."""
+    path, before, files = saved
+    broken = layout.copy()
+    broken.replace_point(edit(broken.points[0]))
+    with pytest.raises(LayoutFileError) as info:
+        save_layout(broken, path)
+    assert str(info.value).startswith(f"{path}: cannot be saved: {message}")
+    assert path.read_bytes() == before and listing(tmp_path) == files
+
+
+def test_a_file_that_would_be_too_large_is_not_written(tmp_path, layout, saved, monkeypatch):
+    path, before, files = saved
+    monkeypatch.setattr(lf, "MAX_FILE_BYTES", 1000)
+    with pytest.raises(LayoutFileError, match=r"cannot be saved: it would be \d+ bytes, more "
+                                              r"than a session file may be \(1000,"):
+        save_session(Session(layout, {"big": "x" * 2000}), path)
+    assert path.read_bytes() == before and listing(tmp_path) == files
+
+
+def test_the_limits_are_in_the_published_schema_and_the_format_page():
+    """The validator is the schema, so they agree; the page states the same numbers."""
+    defs = LAYOUT_SCHEMA["$defs"]
+    assert defs["position_mm"]["items"]["maximum"] == POSITION_LIMIT_MM
+    assert defs["primitive"]["allOf"][0]["then"]["properties"]["radius_mm"]["maximum"] == (
+        SIZE_LIMIT_MM)
+    assert defs["manikin"]["properties"]["heading_deg"]["minimum"] == -ANGLE_LIMIT_DEG
+    assert LAYOUT_SCHEMA["properties"]["points"]["maxItems"] == COUNT_LIMITS["points"]
+    page = (ROOT / "docs" / "layout-format.md").read_text("utf-8")
+    limits = page.split("## Limits", 1)[1].split("\n## ", 1)[0]
+    for value in (POSITION_LIMIT_MM, SIZE_LIMIT_MM, ANGLE_LIMIT_DEG, DIRECTION_LIMIT,
+                  BODY_LIMIT_MM, TEXT_LIMIT_CHARS, DESCRIPTION_LIMIT_CHARS, PATH_LIMIT_CHARS,
+                  LAYOUT_VALUES_LIMIT, DOCUMENT_VALUES_LIMIT, DEPTH_LIMIT, *COUNT_LIMITS.values(),
+                  lf.MAX_FILE_BYTES // 2**20):
+        assert f"{value:,}" in limits or f"{value}" in limits, value

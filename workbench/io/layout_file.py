@@ -50,6 +50,15 @@ Safety
     temporary file in the target's folder, flushed and fsynced, then ``os.replace``-d over the
     target; on any failure the previous file is untouched and the temporary file removed.
 
+Limits: bad input gets a message, never a traceback or a hang
+    Every number, text and list has a bound (:mod:`workbench.io.layout_schema`, "Limits"):
+    positions within +-100 m, sizes up to 10 m, angles within +-3600 deg, at most 1,000
+    points, 64 levels of nesting, 32 MB a file. The file's size is checked before it is read,
+    the counts and the nesting ("pass 0") before the schema; text that is not Unicode (a lone
+    surrogate, ``"\\ud800"``) is refused wherever it is, by field path. Saving checks the
+    document by the same rules before the first byte is written, so whatever loads saves and
+    whatever saves loads.
+
 No Qt and no VTK here.
 """
 
@@ -61,7 +70,9 @@ import difflib
 import json
 import math
 import os
+import re
 import stat
+import sys
 import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -89,8 +100,12 @@ from workbench.core.scene import (
 )
 from workbench.io.atomic import write_atomic
 from workbench.io.layout_schema import (
+    COUNT_LIMITS,
+    DEPTH_LIMIT,
+    DOCUMENT_VALUES_LIMIT,
     LAYOUT_FORMAT,
     LAYOUT_SCHEMA,
+    LAYOUT_VALUES_LIMIT,
     LAYOUT_VERSION,
     SESSION_FORMAT,
     SESSION_SCHEMA,
@@ -121,8 +136,10 @@ __all__ = [
     "validate_file",
 ]
 
-#: Larger files are refused unread: a layout is a few kB, a session with results a few MB.
-MAX_FILE_BYTES = 256 * 2**20
+#: Larger files are refused unread, and not written. A layout is tens of kB (one at the count
+#: limits about 5 MB); a session holds about 7 kB of results a cell, so 32 MB is some 4,500
+#: cells (750 points for 6 manikins). Reading one this size takes seconds and ~0.5 GB.
+MAX_FILE_BYTES = 32 * 2**20
 
 #: Intrinsic XYZ Euler angles (scipy's "XYZ"): R = Rx(rx) Ry(ry) Rz(rz).
 EULER_SEQUENCE = "XYZ"
@@ -174,9 +191,15 @@ def _fmt_path(path: _PathT) -> str:
     for part in path:
         if isinstance(part, int):
             out += f"[{part}]"
-        else:
+        elif _plain_key(part):
             out += ("." if out else "") + part
+        else:  # a key that is not short printable text: a JSON string, escaped, clipped
+            out += f"[{json.dumps(_clip(part, 60))}]"
     return out
+
+
+def _plain_key(key: str) -> bool:
+    return (0 < len(key) <= 60 and key.isprintable() and "." not in key and "[" not in key)
 
 
 def _field_order(schema: Any, out: dict[str, int]) -> dict[str, int]:
@@ -213,9 +236,12 @@ class _Report:
     def __init__(self) -> None:
         self.problems: list[tuple[_PathT, str]] = []
         self.warnings: list[str] = []
+        self.flagged: set[_PathT] = set()  # found before the schema: it says no more there
+        self._seen: set[tuple[_PathT, str]] = set()
 
     def add(self, path: _PathT, message: str) -> None:
-        if (path, message) not in self.problems:
+        if (path, message) not in self._seen:
+            self._seen.add((path, message))
             self.problems.append((path, message))
 
     def warn(self, path: _PathT, message: str) -> None:
@@ -272,8 +298,14 @@ def _mm_from_m(value: float) -> Decimal:
 
 
 def _num(value: Any) -> float:
-    """A unitless file number (axis component, angle) -> float; Decimal rounds correctly."""
-    return float(value) + 0.0
+    """A unitless file number (axis component, angle) -> float; Decimal rounds correctly.
+
+    An integer beyond a float's range (a 400-digit one) gives +-inf, as a Decimal does, for
+    the bounds to refuse, rather than OverflowError."""
+    try:
+        return float(value) + 0.0
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
 
 
 def _plain(value: Any) -> Any:
@@ -281,10 +313,13 @@ def _plain(value: Any) -> Any:
     if isinstance(value, Decimal):
         return float(value)
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
+        return {k: v if type(v) in _PLAIN_SCALARS else _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):  # no call for a plain number: 16M of them in seconds
+        return [v if type(v) in _PLAIN_SCALARS else _plain(v) for v in value]
     return value
+
+
+_PLAIN_SCALARS = frozenset({int, float, str, bool, type(None)})
 
 
 # ---------------------------------------------------------------------------------------
@@ -323,6 +358,8 @@ def _scalar_text(value: Any, path: _PathT) -> str | None:
     if isinstance(value, Decimal):
         return _decimal_text(value, path)
     if isinstance(value, str):
+        if why := _not_text(value):
+            raise _Unserialisable(path, why)
         return json.dumps(value, ensure_ascii=False)
     return None
 
@@ -341,6 +378,8 @@ def _emit(value: Any, depth: int, out: list[str], path: _PathT) -> None:
         for i, (key, item) in enumerate(value.items()):
             if not isinstance(key, str):
                 raise _Unserialisable(path, f"key {key!r} is not a string (JSON keys are)")
+            if why := _not_text(key):
+                raise _Unserialisable((*path, key), f"the key {why}")
             out.append(f"{inner}{json.dumps(key, ensure_ascii=False)}: ")
             _emit(item, depth + 1, out, (*path, key))
             out.append(",\n" if i < len(value) - 1 else "\n")
@@ -391,6 +430,19 @@ class _BadConstant(Exception):
     pass
 
 
+class _BadNumber(Exception):
+    pass
+
+
+def _decimal_number(text: str) -> Decimal:
+    """A JSON number with a fraction or an exponent, exactly. An exponent beyond what a
+    Decimal holds (1e99999999999999999999) is refused, not raised as InvalidOperation."""
+    try:
+        return Decimal(text)
+    except decimal.DecimalException:
+        raise _BadNumber(text) from None
+
+
 def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, value in pairs:
@@ -408,7 +460,7 @@ def _parse(text: str) -> Any:
     """Strict JSON: numbers with a fraction or exponent as exact Decimals; NaN, Infinity and
     duplicate keys refused."""
     try:
-        return json.loads(text, parse_float=Decimal, parse_constant=_no_constants,
+        return json.loads(text, parse_float=_decimal_number, parse_constant=_no_constants,
                           object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         where = f"{exc.msg}: line {exc.lineno}, column {exc.colno}"
@@ -417,13 +469,19 @@ def _parse(text: str) -> Any:
                            ) from None
         raise _Refused(f"is not valid JSON: {where}") from None
     except _DuplicateKey as exc:
-        raise _Refused(f"is not valid for the workbench: the key {exc.args[0]!r} appears twice "
-                       "in one object") from None
+        raise _Refused(f"is not valid for the workbench: the key {_show(exc.args[0])} appears "
+                       "twice in one object") from None
     except _BadConstant as exc:
         raise _Refused(f"is not valid JSON: {exc.args[0]} is not a JSON number") from None
+    except _BadNumber as exc:
+        raise _Refused(f"is not valid for the workbench: the number {_clip(exc.args[0])} is "
+                       "too large to read") from None
     except RecursionError:
         raise _Refused("is nested too deeply to be a layout or session file") from None
-    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+    except ValueError as exc:  # an integer of more than 4300 digits (Python's own limit)
+        if "integer string conversion" in str(exc):
+            raise _Refused("is not valid for the workbench: it holds an integer of more than "
+                           f"{sys.get_int_max_str_digits()} digits") from None
         raise _Refused(f"is not valid JSON: {exc}") from None
 
 
@@ -456,6 +514,8 @@ def _read_document(path: Path) -> dict[str, Any]:
         raise _Refused("no such file") from None
     except OSError as exc:
         raise _Refused(f"cannot be read ({exc.strerror or exc})") from None
+    except ValueError:  # os.stat refuses a name with a NUL in it
+        raise _Refused("is not a file name (it holds a NUL character)") from None
     if stat.S_ISDIR(info.st_mode):
         raise _Refused("is a folder, not a layout or session file")
     if not stat.S_ISREG(info.st_mode):  # a FIFO would block the reader forever
@@ -468,11 +528,19 @@ def _read_document(path: Path) -> dict[str, Any]:
             data = f.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise _Refused(f"cannot be read ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:  # it grew after the check
+        raise _Refused(f"is too large for a layout or session file (over {MAX_FILE_BYTES} "
+                       "bytes)")
     if not data.strip():
         raise _Refused("is empty")
     if data[:1] == b"\x80" and data[1:2] in (b"\x02", b"\x03", b"\x04", b"\x05"):
         raise _Refused("is a Python pickle, not JSON; the workbench reads JSON only and never "
                        "unpickles")
+    for bom, encoding in ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"),
+                          (b"\xff\xfe", "UTF-16"), (b"\xfe\xff", "UTF-16")):
+        if data.startswith(bom) and _looks_like_json(data, encoding):
+            raise _Refused(f"is {encoding} text; the workbench reads UTF-8 JSON (save it as "
+                           "UTF-8)")
     if b"\x00" in data:
         raise _Refused("is a binary file, not JSON")
     try:
@@ -483,6 +551,14 @@ def _read_document(path: Path) -> dict[str, Any]:
     if not isinstance(doc, dict):
         raise _Refused(f"expected a JSON object at the top level, got {_kind_of(doc)}")
     return doc
+
+
+def _looks_like_json(data: bytes, encoding: str) -> bool:
+    """True when ``data`` is JSON in ``encoding`` (what Windows' Notepad calls "Unicode")."""
+    try:
+        return data.decode(encoding).lstrip("\ufeff \t\r\n")[:1] in ("{", "[")
+    except UnicodeDecodeError:
+        return False
 
 
 def _kind_of(value: Any) -> str:
@@ -553,7 +629,7 @@ def _check_version(doc: Mapping[str, Any], kind: str) -> int:
         raise _Refused(f"version: must be a whole number >= 0, got {_show(version)}")
     current = _CURRENT[kind]
     if version > current:
-        raise _Refused(f"version {version} is newer than this workbench reads ({current}); "
+        raise _Refused(f"version {_show(version)} is newer than this workbench reads ({current}); "
                        "upgrade the workbench")
     return version
 
@@ -573,14 +649,22 @@ def migrate(doc: Mapping[str, Any], kind: str) -> dict[str, Any]:
     if kind not in _CURRENT:
         raise ValueError(f"kind: must be one of {', '.join(_CURRENT)}, got {kind!r}")
     try:
-        return _migrate(doc, kind)
+        return _migrate(doc, kind, deep=True)
     except _Refused as exc:
         raise LayoutFileError(f"<{kind} document>", [exc.problem]) from None
+    except RecursionError:
+        raise LayoutFileError(f"<{kind} document>", ["is nested too deeply to be read"]
+                              ) from None
 
 
-def _migrate(doc: Mapping[str, Any], kind: str) -> dict[str, Any]:
+def _migrate(doc: Mapping[str, Any], kind: str, deep: bool = False) -> dict[str, Any]:
+    """The document upgraded; a current one as a shallow copy (reading never changes the
+    items it is given, and a deep copy of a session's results would cost seconds) unless
+    ``deep``."""
     version = _check_version(doc, kind)
     current = _CURRENT[kind]
+    if version == current and not deep:
+        return dict(doc)
     out = copy.deepcopy(dict(doc))
     while version < current:
         step = _MIGRATIONS.get((kind, version))
@@ -601,9 +685,22 @@ def _migrate(doc: Mapping[str, Any], kind: str) -> dict[str, Any]:
 # ---------------------------------------------------------------------------------------
 # Pass 1: the JSON Schema, its errors as field paths
 # ---------------------------------------------------------------------------------------
+def _inlined(node: Any, defs: Mapping[str, Any]) -> Any:
+    """The schema with every ``{"$ref": "#/$defs/name"}`` replaced by its definition (none
+    refers to itself): the same rules, validated about twice as fast, since resolving a
+    reference costs the validator more than the check it leads to."""
+    if isinstance(node, dict):
+        if set(node) == {"$ref"}:
+            return _inlined(defs[node["$ref"].rsplit("/", 1)[1]], defs)
+        return {k: _inlined(v, defs) for k, v in node.items() if k != "$defs"}
+    if isinstance(node, list):
+        return [_inlined(v, defs) for v in node]
+    return node
+
+
 _VALIDATORS = {
-    "layout": Draft202012Validator(LAYOUT_SCHEMA),
-    "session": Draft202012Validator(SESSION_SCHEMA),
+    "layout": Draft202012Validator(_inlined(LAYOUT_SCHEMA, LAYOUT_SCHEMA["$defs"])),
+    "session": Draft202012Validator(_inlined(SESSION_SCHEMA, SESSION_SCHEMA["$defs"])),
 }
 
 _TYPE_WORDS = {
@@ -613,29 +710,119 @@ _TYPE_WORDS = {
 
 
 def _show(value: Any) -> str:
-    """A value as the file shows it, short."""
+    """A value as the file shows it, short (a 4,000-digit number is not quoted whole)."""
     if isinstance(value, Decimal):
-        return _decimal_text(value, ()) if value.is_finite() else str(value)
+        if not value.is_finite():
+            return str(value)
+        if abs(value.adjusted()) > 20:  # beyond any context's exponent range, too
+            return _clip(format(value, "e"))
+        return _clip(_decimal_text(value, ()))
     if isinstance(value, bool):
         return "true" if value else "false"
     if value is None:
         return "null"
-    if isinstance(value, int | float):
+    if isinstance(value, int):
+        digits = len(str(abs(value))) if abs(value) < 10**4000 else 4000
+        return repr(value) if digits <= 30 else f"a number of {digits} digits"
+    if isinstance(value, float):
         return repr(value)
     if isinstance(value, str):
         return repr(value) if len(value) <= 60 else repr(value[:57] + "...")
     return _kind_of(value)
 
 
+def _clip(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else f"{text[:limit - 3]}..."
+
+
 def _schema_problems(kind: str, doc: Any, report: _Report) -> list[_PathT]:
     """Add every schema error to ``report``; return the paths of the broken items."""
-    broken: list[_PathT] = []
+    broken: list[_PathT] = list(report.flagged)
     for err in _VALIDATORS[kind].iter_errors(doc):
         path = tuple(err.absolute_path)
         broken.append(path)
         for where, message in _describe(err, path):
-            report.add(where, message)
+            if where not in report.flagged:
+                report.add(where, message)
     return broken
+
+
+# ---------------------------------------------------------------------------------------
+# Pass 0: the limits a schema is too slow or too weak to check (layout_schema, "Limits")
+# ---------------------------------------------------------------------------------------
+_FLOAT_MAX = Decimal(sys.float_info.max)
+
+
+def _not_text(text: str) -> str | None:
+    """Why ``text`` is not Unicode (it holds a lone surrogate, which a file can spell as the
+    escape ``"\\ud800"`` and UTF-8 cannot encode), or None when it is."""
+    if text.isascii():
+        return None
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        return (f"is not valid text: a lone surrogate {json.dumps(text[exc.start])[1:-1]} at "
+                f"character {exc.start} (a half of a UTF-16 pair, which no character is)")
+    return None
+
+
+def _limit_problems(kind: str, doc: Mapping[str, Any], report: _Report) -> None:
+    """Check, before the schema and cheaply, what would make it or the reader slow, deep or
+    wrong: the counts of a layout's lists, the nesting and the number of values (the whole
+    document refused); text that is not Unicode anywhere, keys too, and numbers of a
+    session's results and view that no float holds (each a problem by its path).
+
+    One pass, by type, with a path built only for a container or a problem: a 32 MB list of
+    numbers in a session's results takes seconds, not minutes."""
+    layout, prefix = (doc, ()) if kind == "layout" else (doc.get("layout"), ("layout",))
+    if isinstance(layout, Mapping):
+        for key, limit in COUNT_LIMITS.items():
+            seq = layout.get(key)
+            if isinstance(seq, list) and len(seq) > limit:
+                raise _Refused(f"{_fmt_path((*prefix, key))}: {len(seq)} {key}, more than a "
+                               f"layout may have (the limit is {limit})")
+    values = everything = 0
+    stack: list[tuple[Any, _PathT]] = [(doc, ())]
+    while stack:
+        value, path = stack.pop()
+        if len(path) >= DEPTH_LIMIT:
+            raise _Refused(f"is nested more than {DEPTH_LIMIT} levels deep (at "
+                           f"{_clip(_fmt_path(path), 120)}), more than a workbench file is")
+        everything += len(value)
+        if everything > DOCUMENT_VALUES_LIMIT:
+            raise _Refused(f"has more than {DOCUMENT_VALUES_LIMIT} values, more than a "
+                           "workbench file holds")
+        free = kind == "session" and path[:1] in (("results",), ("view",))
+        if not free:
+            values += len(value)
+            if values > LAYOUT_VALUES_LIMIT:
+                raise _Refused(f"has more than {LAYOUT_VALUES_LIMIT} values outside its results "
+                               "and view, more than a layout at the limits of its lists "
+                               f"({_count_limits()})")
+        is_list = isinstance(value, list)
+        for key, item in (enumerate(value) if is_list else value.items()):
+            if not is_list and type(key) is str and not key.isascii() and (
+                    why := _not_text(key)):
+                report.add((*path, key), f"the key {why}")
+                report.flagged.add((*path, key))
+            t = type(item)
+            if t is str:
+                if not item.isascii() and (why := _not_text(item)):
+                    report.add((*path, key), why)
+                    report.flagged.add((*path, key))
+            elif t is int or t is Decimal:
+                big = _FLOAT_MAX if t is Decimal else sys.float_info.max  # int <= float: fast
+                if not -big <= item <= big and (
+                        free or (path == () and key in ("results", "view"))):
+                    report.add((*path, key), "must be a number a float holds (|x| < 1.8e308), "
+                                             f"got {_show(item)}")
+                    report.flagged.add((*path, key))
+            elif isinstance(item, dict | list):
+                stack.append((item, (*path, key)))
+
+
+def _count_limits() -> str:
+    return ", ".join(f"{n} {key}" for key, n in COUNT_LIMITS.items())
 
 
 def _describe(err, path: _PathT) -> list[tuple[_PathT, str]]:
@@ -648,7 +835,8 @@ def _describe(err, path: _PathT) -> list[tuple[_PathT, str]]:
         out = []
         for key in inst:
             if key not in known:
-                close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+                close = (difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+                         if len(key) <= 100 else [])  # difflib is slow on a long key
                 hint = f"; did you mean {close[0]!r}?" if close else ""
                 out.append(((*path, key), f"unknown field{hint}"))
         return out
@@ -671,6 +859,13 @@ def _describe(err, path: _PathT) -> list[tuple[_PathT, str]]:
         return [(path, f"must have {want} items, got {len(inst)}")]
     if v == "minLength":
         return [(path, "must not be empty")]
+    if v == "maxLength":
+        return [(path, f"must be at most {expected} characters long, got {len(inst)}")]
+    if v == "not" and isinstance(inst, str) and "pattern" in expected:
+        found = re.search(expected["pattern"], inst)
+        where = (f"; found {json.dumps(found.group())} at character {found.start()}"
+                 if found else "")
+        return [(path, f"must not contain {expected.get('description', 'that')}{where}")]
     if v == "pattern":
         what = schema.get("description", f"match the pattern {expected}")
         return [(path, f"must be {what}, got {_show(inst)}")]
@@ -681,7 +876,7 @@ def _describe(err, path: _PathT) -> list[tuple[_PathT, str]]:
         if not present:
             return [(path, f"give one of {choice}")]
         return [(path, f"give only one of {choice}, got {' and '.join(present)}")]
-    return [(path, err.message)]
+    return [(path, _clip(err.message, 200))]
 
 
 # ---------------------------------------------------------------------------------------
@@ -793,9 +988,13 @@ class _Reader:
         self.broken = broken
         self.prefix = prefix
         self._digests: dict[str, str | None] = {}
+        self._broken_within: set[_PathT] | None = None
 
     def is_broken(self, path: _PathT) -> bool:
-        return any(e[: len(path)] == path for e in self.broken)
+        """True when the schema (or pass 0) found a problem at ``path`` or inside it."""
+        if self._broken_within is None:  # every prefix of every broken path, once
+            self._broken_within = {e[:n] for e in self.broken for n in range(len(e) + 1)}
+        return path in self._broken_within
 
     def items(self, doc: Mapping[str, Any], key: str, sound_only: bool = True):
         """(path, item) for every object of a top-level list; only those the schema passed
@@ -817,7 +1016,7 @@ class _Reader:
                 continue
             if item_id in seen:
                 self.report.add((*self.prefix, key, i, "id"),
-                                f"duplicate id {item_id!r} (also {key}[{seen[item_id]}])")
+                                f"duplicate id {_show(item_id)} (also {key}[{seen[item_id]}])")
             else:
                 seen[item_id] = i
 
@@ -839,11 +1038,12 @@ class _Reader:
 
     def _check_mesh_file(self, path: _PathT, shown: str, ref: MeshRef) -> None:
         where = (*path, "path")
+        shown, looked = _clip(shown, 200), _clip(ref.path, 200)  # a path may be 4096 long
         if not os.path.exists(ref.path):
-            self.report.add(where, f"mesh file not found: {shown} (looked for {ref.path})")
+            self.report.add(where, f"mesh file not found: {shown} (looked for {looked})")
             return
         if not os.path.isfile(ref.path):
-            self.report.add(where, f"{shown} is not a file ({ref.path})")
+            self.report.add(where, f"{shown} is not a file ({looked})")
             return
         if ref.sha256 is None:
             return
@@ -862,7 +1062,7 @@ class _Reader:
              ) -> Part | None:
         mesh_id = d.get("mesh")
         if isinstance(mesh_id, str) and mesh_id not in meshes:
-            self.report.add((*path, "mesh"), f"no mesh with id {mesh_id!r}")
+            self.report.add((*path, "mesh"), f"no mesh with id {_show(mesh_id)}")
             return None
         if self.is_broken(path) or meshes.get(mesh_id) is None:
             return None  # its own problems (or its mesh entry's) are reported already
@@ -922,7 +1122,7 @@ class _Reader:
                                                  f"'both', got {hand!r}")
         part = d.get("part")
         if isinstance(part, str) and part not in part_ids:
-            self.report.add((*path, "part"), f"no part with id {part!r}")
+            self.report.add((*path, "part"), f"no part with id {_show(part)}")
         task = d.get("task")
         if isinstance(task, dict):
             tpath = (*path, "task")
@@ -1011,7 +1211,7 @@ class _Reader:
         used = {d.get("mesh") for _, d in self.items(doc, "parts")}
         for path, d in self.items(doc, "meshes"):
             if d["id"] not in used:
-                self.report.warn(path, f"mesh {d['id']!r} is used by no part; it is dropped "
+                self.report.warn(path, f"mesh {_show(d['id'])} is used by no part; it is dropped "
                                        "when the layout is saved")
         points = [self.point(p, d, part_ids) for p, d in self.items(doc, "points", False)]
         manikins = [self.manikin(p, d) for p, d in self.items(doc, "manikins")]
@@ -1073,6 +1273,7 @@ def _read_any(doc: Any, base_dir: Path, check_meshes: bool, want: str | None
                 doc["layout"] = _migrate(inner, "layout")
             except _Refused as exc:
                 raise _Refused(f"layout: {exc.problem}") from None
+    _limit_problems(kind, doc, report)
     broken = _schema_problems(kind, doc, report)
     with np.errstate(all="ignore"):  # 1e308 overflows in the model's checks: reported, not warned
         return _build(kind, doc, base_dir, report, check_meshes, broken)
@@ -1105,8 +1306,8 @@ def _mesh_ids(layout: Layout) -> tuple[list[tuple[str, MeshRef]], dict[int, str]
                 by_part[i] = mesh_id
                 break
         else:
-            stem = "".join(c if not c.isspace() else "_"
-                           for c in Path(part.mesh.path).stem).strip("_") or "mesh"
+            stem = "".join(c if c.isprintable() and not c.isspace() else "_"
+                           for c in Path(part.mesh.path).stem[:100]).strip("_") or "mesh"
             taken = {m for m, _ in entries}
             mesh_id, n = stem, 2
             while mesh_id in taken:
@@ -1207,6 +1408,9 @@ def _atomic_write(path: Path, data: bytes) -> None:
         raise LayoutFileError(path, ["is a folder; give a file name"])
     try:
         write_atomic(path, data)
+    except ValueError:  # a NUL in the name
+        raise LayoutFileError(path, ["is not a file name (it holds a NUL character)"]
+                              ) from None
     except OSError as exc:
         raise LayoutFileError(path, [
             f"cannot be written ({exc.strerror or exc}); the previous file, if any, is "
@@ -1386,6 +1590,8 @@ def layout_from_dict(doc: Mapping[str, Any], base_dir: os.PathLike | str,
                                       "layout")
     except _Refused as exc:
         raise LayoutFileError(source, [exc.problem]) from None
+    except RecursionError:
+        raise LayoutFileError(source, ["is nested too deeply to be read"]) from None
     if report.problems or layout is None:
         raise LayoutFileError(source, report.formatted())
     return layout  # type: ignore[return-value]
@@ -1407,15 +1613,40 @@ def layout_to_dict(layout: Layout, base_dir: os.PathLike | str) -> dict[str, Any
         raise LayoutFileError("<layout>", [exc.problem]) from None
 
 
-def _save(path: os.PathLike | str, build: Callable[[Path], Any]) -> None:
+def _save(path: os.PathLike | str, kind: str, build: Callable[[Path], Any]) -> None:
+    """Build, check and serialise the document, all before the first byte is written: what
+    the reader would refuse (a bound, a count, text that is not Unicode, a file too large)
+    is refused here, by field path, so that every file saved can be read back."""
     p = Path(path)
     try:
-        data = _dumps(build(_folder_of(p)))  # everything before the first byte is written
+        doc = build(_folder_of(p))
+        data = _dumps(doc)  # first: it names a value that is not JSON (NaN, an array)
+        problems = _unreadable(kind, doc)
+        if problems:
+            raise LayoutFileError(p, [f"cannot be saved: {x}" for x in problems])
     except _Unserialisable as exc:
         raise LayoutFileError(p, [f"cannot be saved: {exc.problem}"]) from None
     except (ValueError, TypeError) as exc:  # a model item broken behind its validation
+        if isinstance(exc, LayoutFileError):
+            raise
         raise LayoutFileError(p, [f"cannot be saved: {exc}"]) from exc
+    if len(data) > MAX_FILE_BYTES:
+        raise LayoutFileError(p, [
+            f"cannot be saved: it would be {len(data)} bytes, more than a {kind} file may be "
+            f"({MAX_FILE_BYTES}, the limit the reader refuses above); the previous file, if "
+            "any, is unchanged"])
     _atomic_write(p, data)
+
+
+def _unreadable(kind: str, doc: Any) -> list[str]:
+    """What the reader's pass 0 and schema would refuse in a document about to be written."""
+    report = _Report()
+    try:
+        _limit_problems(kind, doc, report)
+    except _Refused as exc:
+        return [exc.problem]
+    _schema_problems(kind, doc, report)
+    return report.formatted()
 
 
 def save_layout(layout: Layout, path: os.PathLike | str) -> None:
@@ -1425,7 +1656,7 @@ def save_layout(layout: Layout, path: os.PathLike | str) -> None:
     cannot be serialised, a full disk, no permission) :class:`LayoutFileError` is raised,
     the previous file is left byte for byte as it was, and no temporary file remains.
     """
-    _save(path, lambda folder: _layout_doc(layout, folder))
+    _save(path, "layout", lambda folder: _layout_doc(layout, folder))
 
 
 def save_session(session: Session, path: os.PathLike | str) -> None:
@@ -1445,4 +1676,4 @@ def save_session(session: Session, path: os.PathLike | str) -> None:
             "view": session.view,
         }
 
-    _save(path, build)
+    _save(path, "session", build)

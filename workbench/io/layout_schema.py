@@ -15,6 +15,13 @@ workbench.io.layout_schema docs`` rewrites them.
 
 Lengths in files are millimetres and angles degrees, and the keys say so (``radius_mm``,
 ``heading_deg``); ``docs/layout-format.md`` describes every field.
+
+Every number and every list has a bound (the table of limits below): what a product, a body
+and a file can be. A value outside it is refused at load, naming the field and the limit,
+rather than passed on to an analysis it would crash (a manikin 1e300 mm away, a 400-digit
+angle). The schema states the limits, so editors flag them too; the reader checks the counts
+and the nesting before the schema, with the same constants, so a huge file is refused before
+the expensive work.
 """
 
 from __future__ import annotations
@@ -37,12 +44,26 @@ from workbench.core.primitives import PRIMITIVE_KINDS
 from workbench.core.scene import HANDS, MESH_UNITS, TASK_KINDS
 
 __all__ = [
+    "ANGLE_LIMIT_DEG",
+    "BODY_LIMIT_MM",
+    "CONTROL_CHARACTERS",
+    "COUNT_LIMITS",
+    "DEPTH_LIMIT",
+    "DESCRIPTION_LIMIT_CHARS",
+    "DIRECTION_LIMIT",
+    "DOCUMENT_VALUES_LIMIT",
     "LAYOUT_FORMAT",
     "LAYOUT_SCHEMA",
+    "LAYOUT_VALUES_LIMIT",
     "LAYOUT_VERSION",
+    "PATH_LIMIT_CHARS",
+    "POSITION_LIMIT_MM",
+    "ROTATION_ENTRY_LIMIT",
     "SESSION_FORMAT",
     "SESSION_SCHEMA",
     "SESSION_VERSION",
+    "SIZE_LIMIT_MM",
+    "TEXT_LIMIT_CHARS",
     "anthropometry_file_keys",
     "write_published",
 ]
@@ -55,13 +76,91 @@ SESSION_VERSION = 1
 
 _DRAFT = "https://json-schema.org/draft/2020-12/schema"
 
+# ---------------------------------------------------------------------------------------
+# Limits: what a product, a body and a file can be (docs/layout-format.md, "Limits")
+# ---------------------------------------------------------------------------------------
+#: Every position (mm), each coordinate within +-100 m of the product origin: a product a
+#: person reaches spans a few metres, 100 m leaves room for a plant's coordinates (and is
+#: what the window's spin boxes allow); 1e300 mm would overflow the analysis's arithmetic.
+POSITION_LIMIT_MM = 100_000
+#: Every size (radius, length, box edge, push or pull travel), > 0 and at most 10 m (mm):
+#: the largest control a hand holds (a rail, a wheel) is a few metres.
+SIZE_LIMIT_MM = 10_000
+#: Every angle (deg), within +-3600 (ten turns): a multi-turn valve wheel's task; headings
+#: and placement angles need +-360, and the window's spin boxes allow +-3600.
+ANGLE_LIMIT_DEG = 3600
+#: Each component of a direction (axis, normal, task direction), which has no unit and is
+#: normalised: +-1e6 admits one written as a difference of two positions in mm (at most
+#: 200,000) and stops the 400-digit components that overflow a float.
+DIRECTION_LIMIT = 1_000_000
+#: Each entry of a box rotation matrix: a rotation's entries are within [-1, 1]; +-2 leaves
+#: rounding and "not orthonormal" to the check that says so.
+ROTATION_ENTRY_LIMIT = 2
+#: Each dimension of a full anthropometry (mm) is at most the tallest stature the
+#: workbench models (STATURE_RANGE_M): no length, breadth or arm circumference of a body
+#: exceeds its stature.
+BODY_LIMIT_MM = round(STATURE_RANGE_M[1] * 1000)
+#: Ids, names, labels, nodes (characters): one line a person reads in a table.
+TEXT_LIMIT_CHARS = 1_000
+#: A layout's description (characters): a page or two of notes.
+DESCRIPTION_LIMIT_CHARS = 100_000
+#: A mesh path (characters): Linux's PATH_MAX.
+PATH_LIMIT_CHARS = 4_096
+#: Items of a layout's lists. A big product (a cockpit) has a few hundred controls on some
+#: thousands of CAD parts; at all four limits a layout is ~1 MB and validates in 2-4 s
+#: (docs/layout-format.md, "Limits").
+COUNT_LIMITS = {"meshes": 1_000, "parts": 5_000, "points": 1_000, "manikins": 100}
+#: JSON values in a layout document (its numbers, strings, lists and objects): the lists at
+#: their limits hold about 100,000; a file with more is refused before the schema runs.
+LAYOUT_VALUES_LIMIT = 200_000
+#: JSON values in a whole document, a session's results and view included: a session's
+#: results take about 31 bytes a value, so one at the 32 MB file limit holds about a
+#: million; the bound keeps a file of 16 million zeros from taking a minute to check.
+DOCUMENT_VALUES_LIMIT = 2_000_000
+#: Nesting of a document (objects and lists within each other): a layout is 6 deep and a
+#: session with results 11; the writer and the reader need a bound well below Python's
+#: recursion limit.
+DEPTH_LIMIT = 64
+
+#: Refused in one-line text (ids, names, labels, paths): C0 and C1 control characters and
+#: DEL, which break tables and reports and can drive a terminal. A "not" of a search rather
+#: than an anchored pattern: Python's "$" also matches before a final newline.
+CONTROL_CHARACTERS = "[\\x00-\\x1f\\x7f-\\x9f]"
+_NO_CONTROLS = {"not": {"type": "string", "pattern": CONTROL_CHARACTERS,
+                        "description": "a control character (tab, newline, escape...)"}}
+
 
 def _ref(name: str) -> dict[str, str]:
     return {"$ref": f"#/$defs/{name}"}
 
 
 def _positive_mm(description: str) -> dict[str, Any]:
-    return {"type": "number", "exclusiveMinimum": 0, "description": description}
+    return {"type": "number", "exclusiveMinimum": 0, "maximum": SIZE_LIMIT_MM,
+            "description": description}
+
+
+def _angle_deg(description: str) -> dict[str, Any]:
+    return {"type": "number", "minimum": -ANGLE_LIMIT_DEG, "maximum": ANGLE_LIMIT_DEG,
+            "description": description}
+
+
+def _bounded(limit: float) -> dict[str, Any]:
+    return {"type": "number", "minimum": -limit, "maximum": limit}
+
+
+def _triple(items: dict[str, Any], description: str) -> dict[str, Any]:
+    return {"type": "array", "items": items, "minItems": 3, "maxItems": 3,
+            "description": description}
+
+
+def _text(limit: int = TEXT_LIMIT_CHARS, min_length: int = 0, types: Any = "string"
+          ) -> dict[str, Any]:
+    """One line of text a person reads: no control characters, at most ``limit`` long."""
+    out: dict[str, Any] = {"type": types}
+    if min_length:
+        out["minLength"] = min_length
+    out.update({"maxLength": limit, **_NO_CONTROLS})
+    return out
 
 
 def anthropometry_file_keys() -> dict[str, str]:
@@ -81,11 +180,11 @@ def _anthropometry_schema() -> dict[str, Any]:
         if name == "sex":
             props[key] = {"enum": list(SEXES)}
         elif key == name:
-            props[key] = {"type": "string", "minLength": 1}
+            props[key] = _text(min_length=1)
         elif name.startswith("shoulder_joint_"):  # offsets of the joint from a landmark
-            props[key] = {"type": "number", "minimum": 0}
+            props[key] = {"type": "number", "minimum": 0, "maximum": BODY_LIMIT_MM}
         else:
-            props[key] = {"type": "number", "exclusiveMinimum": 0}
+            props[key] = {"type": "number", "exclusiveMinimum": 0, "maximum": BODY_LIMIT_MM}
     return {
         "type": "object",
         "description": "Every dimension of a manikin (Anthropometry), lengths in mm.",
@@ -98,7 +197,9 @@ def _anthropometry_schema() -> dict[str, Any]:
 _ID = {
     "type": "string",
     "minLength": 1,
+    "maxLength": TEXT_LIMIT_CHARS,
     "pattern": r"^\S(.*\S)?$",
+    **_NO_CONTROLS,
     "description": "non-empty, without leading or trailing whitespace",
 }
 
@@ -115,13 +216,8 @@ _PRIMITIVE_FIELDS: dict[str, dict[str, Any]] = {
     "box": {
         "centre_mm": _ref("position_mm"),
         "rotation": _ref("rotation_matrix"),
-        "size_mm": {
-            "type": "array",
-            "items": {"type": "number", "exclusiveMinimum": 0},
-            "minItems": 3,
-            "maxItems": 3,
-            "description": "full edge lengths along the rotation's columns (mm)",
-        },
+        "size_mm": _triple({"type": "number", "exclusiveMinimum": 0, "maximum": SIZE_LIMIT_MM},
+                           "full edge lengths along the rotation's columns (mm)"),
     },
     "push_point": {"position_mm": _ref("position_mm"), "normal": _ref("direction")},
 }
@@ -151,33 +247,13 @@ def _primitive_schema() -> dict[str, Any]:
 
 _DEFS: dict[str, Any] = {
     "id": _ID,
-    "vector3": {
-        "type": "array",
-        "items": {"type": "number"},
-        "minItems": 3,
-        "maxItems": 3,
-    },
-    "position_mm": {
-        "type": "array",
-        "items": {"type": "number"},
-        "minItems": 3,
-        "maxItems": 3,
-        "description": "x, y, z in millimetres, product frame",
-    },
-    "direction": {
-        "type": "array",
-        "items": {"type": "number"},
-        "minItems": 3,
-        "maxItems": 3,
-        "description": "a non-zero direction, normalised when read",
-    },
-    "rotation_matrix": {
-        "type": "array",
-        "items": _ref("vector3"),
-        "minItems": 3,
-        "maxItems": 3,
-        "description": "3x3 rotation, row by row; its columns are the box's axes",
-    },
+    "rotation_row": _triple(_bounded(ROTATION_ENTRY_LIMIT), "a row of a rotation matrix"),
+    "position_mm": _triple(_bounded(POSITION_LIMIT_MM),
+                           "x, y, z in millimetres, product frame"),
+    "direction": _triple(_bounded(DIRECTION_LIMIT),
+                         "a non-zero direction, normalised when read"),
+    "rotation_matrix": _triple(_ref("rotation_row"),
+                               "3x3 rotation, row by row; its columns are the box's axes"),
     "placement": {
         "type": "object",
         "description": (
@@ -186,13 +262,8 @@ _DEFS: dict[str, Any] = {
         ),
         "properties": {
             "position_mm": _ref("position_mm"),
-            "rotation_deg": {
-                "type": "array",
-                "items": {"type": "number"},
-                "minItems": 3,
-                "maxItems": 3,
-                "description": "rx, ry, rz in degrees, intrinsic XYZ",
-            },
+            "rotation_deg": _triple(_bounded(ANGLE_LIMIT_DEG),
+                                    "rx, ry, rz in degrees, intrinsic XYZ"),
         },
         "additionalProperties": False,
     },
@@ -203,7 +274,9 @@ _DEFS: dict[str, Any] = {
             "path": {
                 "type": "string",
                 "minLength": 1,
+                "maxLength": PATH_LIMIT_CHARS,
                 "pattern": r"^[^\\]*$",
+                **_NO_CONTROLS,
                 "description": "relative to this file's folder, with '/' separators",
             },
             "units": {"enum": list(MESH_UNITS)},
@@ -221,11 +294,10 @@ _DEFS: dict[str, Any] = {
         "type": "object",
         "properties": {
             "id": _ref("id"),
-            "name": {"type": "string"},
+            "name": _text(),
             "mesh": _ref("id"),
             "node": {
-                "type": ["string", "null"],
-                "minLength": 1,
+                **_text(min_length=1, types=["string", "null"]),
                 "description": "a named part inside the mesh file; null or absent: the whole",
             },
         },
@@ -237,7 +309,7 @@ _DEFS: dict[str, Any] = {
         "type": ["object", "null"],
         "properties": {
             "kind": {"enum": list(TASK_KINDS)},
-            "angle_deg": {"type": "number", "description": "turn only; non-zero"},
+            "angle_deg": _angle_deg("turn only; non-zero"),
             "distance_mm": _positive_mm("push or pull only: travel (mm)"),
             "direction": _ref("direction"),
         },
@@ -248,7 +320,7 @@ _DEFS: dict[str, Any] = {
         "type": "object",
         "properties": {
             "id": _ref("id"),
-            "label": {"type": "string"},
+            "label": _text(),
             "part": {
                 "type": ["string", "null"],
                 "minLength": 1,
@@ -282,7 +354,7 @@ _DEFS: dict[str, Any] = {
                 "maximum": round(STATURE_RANGE_M[1] * 1000),
             },
             "sex": {"enum": list(SEXES)},
-            "name": {"type": "string", "minLength": 1},
+            "name": _text(min_length=1),
         },
         "required": ["stature_mm", "sex"],
         "additionalProperties": False,
@@ -297,7 +369,7 @@ _DEFS: dict[str, Any] = {
             "anthropometry": _ref("anthropometry"),
             "posture": {"enum": list(POSTURES)},
             "position_mm": _ref("position_mm"),
-            "heading_deg": {"type": "number"},
+            "heading_deg": _angle_deg("turn about +z, counter-clockwise from above"),
         },
         "required": ["id"],
         "oneOf": [
@@ -314,8 +386,14 @@ _LAYOUT_BODY: dict[str, Any] = {
     "properties": {
         "format": {"const": LAYOUT_FORMAT},
         "version": {"const": LAYOUT_VERSION},
-        "name": {"type": "string"},
-        "description": {"type": "string"},
+        "name": _text(),
+        "description": {
+            "type": "string",
+            "maxLength": DESCRIPTION_LIMIT_CHARS,
+            "not": {"type": "string", "pattern": "[\\x00-\\x08\\x0b\\x0c\\x0e-\\x1f\\x7f-\\x9f]",
+                    "description": "a control character other than a tab or a line break"},
+            "description": "free text; may span lines",
+        },
         "units": {
             "type": "object",
             "properties": {"length": {"const": "mm"}, "angle": {"const": "deg"}},
@@ -323,10 +401,11 @@ _LAYOUT_BODY: dict[str, Any] = {
             "additionalProperties": False,
             "description": "what the file's numbers are in; fixed in version 1",
         },
-        "meshes": {"type": "array", "items": _ref("mesh")},
-        "parts": {"type": "array", "items": _ref("part")},
-        "points": {"type": "array", "items": _ref("point")},
-        "manikins": {"type": "array", "items": _ref("manikin")},
+        "meshes": {"type": "array", "items": _ref("mesh"), "maxItems": COUNT_LIMITS["meshes"]},
+        "parts": {"type": "array", "items": _ref("part"), "maxItems": COUNT_LIMITS["parts"]},
+        "points": {"type": "array", "items": _ref("point"), "maxItems": COUNT_LIMITS["points"]},
+        "manikins": {"type": "array", "items": _ref("manikin"),
+                     "maxItems": COUNT_LIMITS["manikins"]},
     },
     "required": ["format", "version", "units"],
     "additionalProperties": False,
