@@ -41,12 +41,12 @@ from PySide6.QtWidgets import (
 from workbench.core import anthropometry as anthro
 from workbench.core.edits import unique_id
 from workbench.core.scene import SIDES, Layout, ManikinPlacement, connect_all, disconnect_all
+from workbench.io.layout_schema import POSITION_LIMIT_MM
 from workbench.ui.primitive_editor import ERROR_STYLE, ExactValues, VectorRow, make_spin
 
 __all__ = ["CustomManikinDialog", "ManikinEditor", "ManikinPanel", "unique_manikin_id"]
 
 _ROLE = Qt.ItemDataRole.UserRole
-_RANGE_MM = 100000.0
 
 
 def unique_manikin_id(base: str, taken) -> str:
@@ -97,7 +97,7 @@ class ManikinEditor(QWidget):
         self.posture_combo = QComboBox()
         self.posture_combo.setObjectName("manikin_posture")
         self.posture_combo.addItems(list(anthro.POSTURES))
-        row = VectorRow("manikin", -_RANGE_MM, _RANGE_MM, 1, 1.0)
+        row = VectorRow("manikin", -POSITION_LIMIT_MM, POSITION_LIMIT_MM, 1, 1.0)
         self.position_spins = row.spins
         self.heading_spin = make_spin(-3600.0, 3600.0, 2, 5.0, " deg", "manikin_heading")
         self.heading_spin.setToolTip("Rotation about +z, counter-clockwise seen from above; "

@@ -36,6 +36,7 @@ from workbench.core.primitives import (
     Rod,
     Sphere,
 )
+from workbench.io.layout_schema import POSITION_LIMIT_MM, SIZE_LIMIT_MM
 
 __all__ = [
     "EULER_SEQUENCE",
@@ -56,7 +57,6 @@ KIND_TITLES: dict[str, str] = {
     "push_point": "Push point"}
 
 _AXES = ("x", "y", "z")
-_RANGE_MM = 100000.0
 #: Where a converted primitive's new direction points when the old one had none: towards the
 #: person (-y in the product frame), the way most panel controls face.
 _TOWARDS_PERSON = np.array([0.0, -1.0, 0.0])
@@ -251,11 +251,12 @@ class PrimitiveEditor(QWidget):
         for kind in PRIMITIVE_KINDS:
             self.kind_combo.addItem(KIND_TITLES[kind], kind)
         self.kind_combo.setEnabled(kind_editable)
-        self.centre_row = VectorRow("primitive_centre", -_RANGE_MM, _RANGE_MM, 3, 0.1)
+        self.centre_row = VectorRow("primitive_centre", -POSITION_LIMIT_MM, POSITION_LIMIT_MM,
+                                    3, 0.1)
         self.axis_row = VectorRow("primitive_axis", -1000.0, 1000.0, 6, 0.1)
-        self.radius_spin = make_spin(0.0, _RANGE_MM, 3, 0.1, " mm", "primitive_radius")
-        self.length_spin = make_spin(0.0, _RANGE_MM, 3, 0.1, " mm", "primitive_length")
-        self.size_row = VectorRow("primitive_size", 0.0, _RANGE_MM, 3, 0.1)
+        self.radius_spin = make_spin(0.0, SIZE_LIMIT_MM, 3, 0.1, " mm", "primitive_radius")
+        self.length_spin = make_spin(0.0, SIZE_LIMIT_MM, 3, 0.1, " mm", "primitive_length")
+        self.size_row = VectorRow("primitive_size", 0.0, SIZE_LIMIT_MM, 3, 0.1)
         self.rotation_row = VectorRow("primitive_rotation", -360.0, 360.0, 3, 1.0)
         self.error_label = QLabel()
         self.error_label.setObjectName("primitive_error")

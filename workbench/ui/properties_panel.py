@@ -43,6 +43,7 @@ from workbench.core.scene import (
     connect_all,
     disconnect_all,
 )
+from workbench.io.layout_schema import POSITION_LIMIT_MM, SIZE_LIMIT_MM
 from workbench.ui.manikin_panel import ManikinEditor
 from workbench.ui.primitive_editor import (
     ERROR_STYLE,
@@ -60,7 +61,6 @@ __all__ = ["ITEM_KINDS", "PropertiesPanel"]
 #: What :meth:`PropertiesPanel.show_item` shows.
 ITEM_KINDS: tuple[str, ...] = ("point", "part", "manikin", "layout")
 
-_RANGE_MM = 100000.0
 _PAGES = ("empty", *ITEM_KINDS)
 
 
@@ -231,7 +231,7 @@ class PropertiesPanel(QWidget):
         self.point_task_angle = make_spin(-3600.0, 3600.0, 2, 15.0, " deg", "point_task_angle")
         self.point_task_angle.setToolTip("How far to turn, right-handed about the axis; "
                                          "0 = not given")
-        self.point_task_distance = make_spin(0.0, _RANGE_MM, 1, 1.0, " mm",
+        self.point_task_distance = make_spin(0.0, SIZE_LIMIT_MM, 1, 1.0, " mm",
                                              "point_task_distance")
         self.point_task_distance.setSpecialValueText("not given")
         self.point_task_direction = QLabel()
@@ -274,7 +274,7 @@ class PropertiesPanel(QWidget):
         self.part_mesh_path = _read_only_line("part_mesh_path")
         self.part_units = _read_only_line("part_units")
         self.part_node = _read_only_line("part_node")
-        row = VectorRow("part_offset", -_RANGE_MM, _RANGE_MM, 3, 0.1)
+        row = VectorRow("part_offset", -POSITION_LIMIT_MM, POSITION_LIMIT_MM, 3, 0.1)
         self.part_offset = row.spins
         self.part_delete = QPushButton("Delete part")
         self.part_delete.setObjectName("part_delete")
