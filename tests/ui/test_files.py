@@ -153,3 +153,34 @@ def test_screenshot(make_window, qtbot, tmp_path, monkeypatch):
     assert image_array(image).std() > 10
     assert np.abs(image_array(image).astype(int)
                   - window.viewport.framebuffer().astype(int)).max() <= 1
+
+
+def test_opening_a_layout_reads_its_meshes_while_the_window_answers(make_window, monkeypatch):
+    """A big product takes seconds to read: the window's event loop runs meanwhile (here a
+    mesh read waits until the GUI thread has run a timer, which it could never do if the
+    read blocked it), and the view then draws what was read without reading again."""
+    import threading
+
+    from PySide6.QtCore import QTimer
+
+    from workbench.io import meshes
+
+    real = meshes.load_mesh
+    gui_ran = threading.Event()
+    waited = []
+
+    def slow_read(*args, **kwargs):
+        waited.append(gui_ran.wait(timeout=60))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(meshes, "load_mesh", slow_read)
+    window = make_window()
+    timer = QTimer(window)
+    timer.setInterval(10)
+    timer.timeout.connect(gui_ran.set)
+    timer.start()
+    assert window.open_file(OPERATION_PANEL)
+    assert waited and all(waited), "a mesh was read while the GUI thread was blocked"
+    assert window.viewport.meshes.source.reads == 0
+    assert not window.viewport.errors
+    assert len(window.viewport.layout.parts) == len(window.layout.parts) > 0

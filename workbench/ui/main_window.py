@@ -521,8 +521,10 @@ class MainWindow(QMainWindow):
 
     # -- the model ----------------------------------------------------------------------
     def set_layout(self, layout: Layout, path: os.PathLike | str | None = None,
-                   results: dict | None = None, view: dict | None = None) -> None:
-        """Show another layout (with a session's results and camera, if any)."""
+                   results: dict | None = None, view: dict | None = None,
+                   read: list | None = None) -> None:
+        """Show another layout (with a session's results and camera, if any; ``read``:
+        its mesh files already read, as :meth:`_read_meshes_first` gives them)."""
         self.runner.cancel()
         self.runner.forget_geometry()
         self._recompute_timer.stop()
@@ -535,7 +537,7 @@ class MainWindow(QMainWindow):
         self.state.set_layout(layout)
         self.tree.set_layout(layout)
         self.table.set_layout(layout)
-        self.viewport.set_layout(layout)
+        self.viewport.set_layout(layout, read)
         self.properties.set_layout(layout)
         self.manikins.set_layout(layout)
         self._stage_cache.clear()
@@ -676,8 +678,49 @@ class MainWindow(QMainWindow):
         """
         if not self.confirm_discard(doing):
             return False
-        self.set_layout(layout, path, results, view)
+        self.set_layout(layout, path, results, view, read=self._read_meshes_first(layout))
         return True
+
+    def _read_meshes_first(self, layout: Layout) -> list:
+        """Read the product's mesh files in a worker thread while the window keeps
+        answering (a 1.3M-triangle STL takes seconds; a STEP's reader starts a process),
+        behind a window-modal progress dialog, so nothing else can change the document
+        meanwhile. Returns ``(ref, LoadedMesh)`` pairs for the view; a file that fails is
+        left to the view, which reads it again and shows its error."""
+        from PySide6.QtCore import QEventLoop
+        from PySide6.QtWidgets import QProgressDialog
+
+        from workbench.io.meshes import MeshError, load_mesh
+        from workbench.ui.workers import BackgroundCall
+
+        refs = self.viewport.mesh_refs(layout)
+        if not refs:
+            return []
+
+        def read_all() -> list:
+            read = []
+            for ref in refs:
+                try:
+                    read.append((ref, load_mesh(ref.path, units=ref.units)))
+                except MeshError:
+                    pass  # the view reads it again and says why
+            return read
+
+        dialog = QProgressDialog("Reading the product's meshes...", None, 0, 0, self)
+        dialog.setWindowTitle("Opening")
+        dialog.setWindowModality(Qt.WindowModality.WindowModal)
+        dialog.setMinimumDuration(400)
+        loop = QEventLoop(self)
+        call = BackgroundCall(read_all, self)
+        read: list = []
+        call.done.connect(read.extend)
+        call.finished.connect(loop.quit)
+        self._calls.add(call)
+        call.finished.connect(lambda c=call: self._calls.discard(c))
+        call.start()
+        loop.exec()
+        dialog.close()
+        return read
 
     def new_layout(self) -> None:
         """File > New: an empty layout (after asking about unsaved edits)."""

@@ -276,13 +276,16 @@ class Viewport(QWidget):
         """Parts that could not be drawn: ``part id -> message`` (the scene's)."""
         return self.scene.errors
 
-    def set_layout(self, layout: Layout) -> None:
+    def set_layout(self, layout: Layout, read: list | None = None) -> None:
         """Show another layout (a file was opened): the old scene is closed first (a drag
-        in progress is cancelled)."""
+        in progress is cancelled). ``read``: ``(ref, LoadedMesh)`` pairs of its files
+        already read off the GUI thread (:meth:`mesh_refs`); any other file is read here."""
         self.cancel_drag()
         self._press = None
         self.scene.close()
         self.meshes = self._new_mesh_cache()  # the new layout's files are read afresh
+        for ref, loaded in read or ():
+            self.remember_mesh(ref, loaded)
         self.scene = SceneView(layout, self.renderer, self.meshes)
         self.scene.view("iso")
         self.request_render()
@@ -293,6 +296,18 @@ class Viewport(QWidget):
         source = self.meshes.source
         if isinstance(source, MeshFiles):
             source.remember(dataclasses.replace(ref, placement=np.eye(4)), loaded)
+
+    def mesh_refs(self, layout: Layout) -> list:
+        """The distinct mesh files (their unplaced references) ``layout`` draws, when this
+        view reads files itself: what to read off the GUI thread before
+        :meth:`set_layout`. Empty when the view was given its meshes."""
+        if not isinstance(self.meshes.source, MeshFiles):
+            return []
+        refs = {}
+        for part in layout.parts:
+            ref = dataclasses.replace(part.mesh, placement=np.eye(4))
+            refs.setdefault(MeshFiles._key(ref), ref)
+        return list(refs.values())
 
     def set_results(self, results: dict | None) -> None:
         """Colour the markers by a results document (``None``: no results)."""
