@@ -41,8 +41,10 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(HERE.parent / "io"))
 
 import machine  # noqa: E402
+from mesh_measures import surface_points  # noqa: E402
 
 if "numpy" not in sys.modules:  # run alone (run_all.py has set the limits)
     machine.limit_threads()
@@ -132,15 +134,8 @@ def _world(part):
 
 
 def _surface_samples(part, n, rng):
-    """``n`` points uniformly on the surface (area-weighted triangles, uniform barycentric)."""
-    tri = part.vertices[part.faces]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    pick = rng.choice(len(tri), size=n, p=area / area.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    flip = r1 + r2 > 1.0
-    r1[flip], r2[flip] = 1.0 - r1[flip], 1.0 - r2[flip]
-    t = tri[pick]
-    return t[:, 0] + r1[:, None] * (t[:, 1] - t[:, 0]) + r2[:, None] * (t[:, 2] - t[:, 0])
+    """``n`` points uniformly on the part's surface (``tests/io/mesh_measures.py``)."""
+    return surface_points(part.vertices, part.faces, n, rng)
 
 
 def _distances(world, points):

@@ -34,3 +34,15 @@ def is_closed(faces) -> bool:
     if len(keys) != len(directed):
         return False  # an edge used twice in the same direction
     return all((b, a) in keys for a, b in keys)
+
+
+def surface_points(vertices, faces, n, rng):
+    """``n`` points uniformly on a triangle surface (area-weighted, uniform barycentric)."""
+    tri = np.asarray(vertices)[np.asarray(faces)]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    pick = rng.choice(len(tri), size=n, p=area / area.sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    flip = r1 + r2 > 1.0
+    r1[flip], r2[flip] = 1.0 - r1[flip], 1.0 - r2[flip]
+    t = tri[pick]
+    return t[:, 0] + r1[:, None] * (t[:, 1] - t[:, 0]) + r2[:, None] * (t[:, 2] - t[:, 0])

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mesh_measures import surface_points
 
 from workbench.core.collision import ArmVolumes, CollisionWorld
 from workbench.io import _loader_runner, meshes
@@ -30,18 +31,6 @@ PANEL_GLB = DATA / "operation_panel.glb"  # 8 parts, 0.4 x 0.068 x 0.25 m
 #: within 2 mm of the full one, and so the arm's clearance to it.
 TOLERANCE_M = 2e-3
 RED = (0.8, 0.1, 0.1, 1.0)
-
-
-def surface_points(vertices, faces, n, rng):
-    """``n`` points uniformly on a triangle surface (area-weighted, uniform barycentric)."""
-    tri = np.asarray(vertices)[np.asarray(faces)]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    pick = rng.choice(len(tri), size=n, p=area / area.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    flip = r1 + r2 > 1.0
-    r1[flip], r2[flip] = 1.0 - r1[flip], 1.0 - r2[flip]
-    t = tri[pick]
-    return t[:, 0] + r1[:, None] * (t[:, 1] - t[:, 0]) + r2[:, None] * (t[:, 2] - t[:, 0])
 
 
 def closest_on_triangles(p, a, b, c):
