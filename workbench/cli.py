@@ -636,7 +636,9 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(["gui"])
     _readable_text_streams()
     try:
-        return _COMMANDS[args.command](args)
+        code = _COMMANDS[args.command](args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the flush at the interpreter's exit
+        return code
     except BrokenPipeError:  # the reader stopped (`| head`): nothing left to say
         _silence_stdout()
         return EXIT_CLOSED_PIPE
