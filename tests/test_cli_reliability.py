@@ -29,6 +29,11 @@ def run(capsys, *argv):
     return code, out, err
 
 
+#: A user's environment: stdout block-buffered into a pipe (a developer's PYTHONUNBUFFERED
+#: would make every print meet the closed pipe at once and hide the final flush's).
+_BUFFERED = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+
+
 def _no_analysis(monkeypatch):
     """Fail the test if the analysis starts: bad outputs must be refused before it."""
     from workbench.core import analysis
@@ -102,7 +107,7 @@ def test_a_reader_that_stops_early_ends_it_quietly_after_the_files_are_written(t
     with subprocess.Popen(
             [sys.executable, "-m", "workbench", "analyze", str(PANEL), "--quiet",
              "--no-collision", "--json", str(json_out), "--csv", str(csv_out)],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE) as child:
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_BUFFERED) as child:
         child.stdout.close()  # the reader is gone before the first line
         err = child.stderr.read().decode()
         code = child.wait(timeout=600)
@@ -110,6 +115,21 @@ def test_a_reader_that_stops_early_ends_it_quietly_after_the_files_are_written(t
     assert "Traceback" not in err and "BrokenPipe" not in err
     assert json.loads(json_out.read_text())["cells"]
     assert csv_out.read_text().count("\n") > 10
+
+
+@pytest.mark.slow
+def test_a_closed_pipe_and_output_that_fits_its_buffer_end_quietly_too():
+    """A short table stays in stdout's buffer until the end: the closed pipe shows only
+    in the last flush, which must be the command's, not the interpreter's (exit 120)."""
+    with subprocess.Popen([sys.executable, "-m", "workbench", "analyze",
+                           str(ROOT / "layouts" / "bottle_cap.json"), "--quiet",
+                           "--no-collision"], stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, env=_BUFFERED) as child:
+        child.stdout.close()
+        err = child.stderr.read().decode()
+        code = child.wait(timeout=600)
+    assert code == cli.EXIT_CLOSED_PIPE, err
+    assert err == ""
 
 
 def test_a_name_the_terminal_cannot_show_is_escaped_not_a_crash(tmp_path, monkeypatch):
