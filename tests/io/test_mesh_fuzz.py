@@ -28,6 +28,7 @@ import shutil
 import signal
 import struct
 import zipfile
+import zlib
 from collections.abc import Callable
 from pathlib import Path
 
@@ -213,7 +214,7 @@ def _damage_3mf(rng: random.Random, data: bytes) -> bytes:
         with zipfile.ZipFile(io.BytesIO(data)) as archive:
             entries = {info.filename: archive.read(info) for info in archive.infolist()}
         model = entries[name]
-    except (zipfile.BadZipFile, KeyError, ValueError, EOFError, OSError):
+    except (zipfile.BadZipFile, zlib.error, KeyError, ValueError, EOFError, OSError):
         return flip_bytes(rng, data, "3mf")  # an earlier mutation broke the zip already
     choice = rng.randrange(3)
     if choice == 0:
