@@ -184,3 +184,26 @@ def test_opening_a_layout_reads_its_meshes_while_the_window_answers(make_window,
     assert window.viewport.meshes.source.reads == 0
     assert not window.viewport.errors
     assert len(window.viewport.layout.parts) == len(window.layout.parts) > 0
+
+
+def test_a_mesh_that_fails_off_the_gui_thread_is_not_read_again_on_it(
+        make_window, monkeypatch, message_boxes):
+    """A reader that fails (or hangs until its timeout) costs that once, in the worker: the
+    view shows the error it gave instead of trying the file again on the GUI thread."""
+    from workbench.io import meshes
+    from workbench.io.meshes import MeshError
+
+    tried = []
+
+    def broken(path, *args, **kwargs):
+        tried.append(path)
+        raise MeshError(f"{path}: the reader crashed (SIGSEGV)")
+
+    monkeypatch.setattr(meshes, "load_mesh", broken)
+    window = make_window()
+    window.open_file(OPERATION_PANEL)
+    message_boxes.clear()  # what the window says of the parts it cannot draw
+    files = {part.mesh.path for part in window.layout.parts}
+    assert sorted(tried) == sorted(files), "each file tried once, in the worker"
+    assert window.viewport.errors
+    assert all("SIGSEGV" in text for text in window.viewport.errors.values())

@@ -685,8 +685,9 @@ class MainWindow(QMainWindow):
         """Read the product's mesh files in a worker thread while the window keeps
         answering (a 1.3M-triangle STL takes seconds; a STEP's reader starts a process),
         behind a window-modal progress dialog, so nothing else can change the document
-        meanwhile. Returns ``(ref, LoadedMesh)`` pairs for the view; a file that fails is
-        left to the view, which reads it again and shows its error."""
+        meanwhile. Returns ``(ref, LoadedMesh or MeshError)`` pairs for the view: a file
+        that fails is not read again on the GUI thread (a hung reader would cost its whole
+        timeout twice, the second time frozen); the view shows its error."""
         from PySide6.QtCore import QEventLoop
         from PySide6.QtWidgets import QProgressDialog
 
@@ -702,8 +703,8 @@ class MainWindow(QMainWindow):
             for ref in refs:
                 try:
                     read.append((ref, load_mesh(ref.path, units=ref.units)))
-                except MeshError:
-                    pass  # the view reads it again and says why
+                except MeshError as exc:
+                    read.append((ref, exc))
             return read
 
         dialog = QProgressDialog("Reading the product's meshes...", None, 0, 0, self)

@@ -45,7 +45,7 @@ from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTrackballCamera
 from vtkmodules.vtkRenderingCore import vtkRenderer
 
 from workbench.core.scene import Layout
-from workbench.io.meshes import load_mesh
+from workbench.io.meshes import MeshError, load_mesh
 from workbench.render.scene_view import MeshCache, MeshSource, Pick, SceneView, style_renderer
 from workbench.render.snapshot import window_rgb
 
@@ -114,7 +114,8 @@ class MeshFiles:
 
     def remember(self, ref, loaded) -> None:
         """Keep a mesh that was read elsewhere (an import, in a worker thread) under its
-        reference, so that drawing it reads nothing again."""
+        reference, so that drawing it reads nothing again; a ``MeshError`` there is what
+        drawing it raises, without trying the file again."""
         self._files[self._key(ref)] = loaded
 
     def __call__(self, ref):
@@ -122,7 +123,10 @@ class MeshFiles:
         if key not in self._files:
             self._files[key] = load_mesh(ref.path, units=ref.units, placement=ref.placement)
             self.reads += 1
-        return self._files[key]
+        loaded = self._files[key]
+        if isinstance(loaded, MeshError):
+            raise MeshError(str(loaded))
+        return loaded
 
 
 class _Interactor(QVTKRenderWindowInteractor):
@@ -278,8 +282,9 @@ class Viewport(QWidget):
 
     def set_layout(self, layout: Layout, read: list | None = None) -> None:
         """Show another layout (a file was opened): the old scene is closed first (a drag
-        in progress is cancelled). ``read``: ``(ref, LoadedMesh)`` pairs of its files
-        already read off the GUI thread (:meth:`mesh_refs`); any other file is read here."""
+        in progress is cancelled). ``read``: ``(ref, LoadedMesh or MeshError)`` pairs of
+        its files already read off the GUI thread (:meth:`mesh_refs`); any other file is
+        read here."""
         self.cancel_drag()
         self._press = None
         self.scene.close()
