@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from mesh_measures import enclosed_volume, is_closed, surface_area
 
-from workbench.io import _loader_runner
+from workbench.io import _loader_runner, meshes
 from workbench.io import _mesh_clean as clean
 from workbench.io import _mesh_sniff as sniff
 from workbench.io.meshes import (
@@ -606,12 +606,42 @@ def _bottle_with(tmp_path: Path, name: str, old: bytes, new: bytes) -> Path:
     return path
 
 
-def test_step_that_crashes_opencascade_is_an_error_and_the_process_lives(tmp_path):
-    # One changed letter: OpenCASCADE segfaults on the unknown entity type.
+def test_step_that_crashes_opencascade_is_an_error_and_the_process_lives(tmp_path, monkeypatch):
+    # One changed letter: OpenCASCADE segfaults on the unknown entity type. The reader's
+    # vocabulary would refuse it first (below); without one (a platform where its
+    # libraries are not found), the crash is still only an error.
+    monkeypatch.setattr(meshes, "_step_vocabulary", lambda: None)
     path = _bottle_with(tmp_path, "vec7or.step", b"#716 = VECTOR(", b"#716 = VEC7OR(")
     with pytest.raises(MeshError, match=r"vec7or\.step: the OpenCASCADE STEP reader crashed \(SIG"):
         load_mesh(path)
     assert len(load_mesh(BOTTLE_STEP).parts) == 2  # this process is still here and well
+
+
+@pytest.mark.parametrize("old, new", [(b"= ADVANCED_FACE(", b"= ADVQNCED_FACE("),
+                                      (b"= MANIFOLD_SOLID_BREP(", b"= MANIFOLD_SOLID_BREQ(")])
+def test_step_with_a_misspelt_entity_type_is_refused_not_read_in_part(tmp_path, monkeypatch,
+                                                                      old, new):
+    """OpenCASCADE skips an entity of a type it does not know, and the face or the solid
+    it was with it, without a word: the misspelt face loads as 24,860 faces instead of
+    26,992, the misspelt solid as one part instead of two. The reader's vocabulary
+    refuses both, naming the type."""
+    data = BOTTLE_STEP.read_bytes()
+    path = tmp_path / "misspelt.step"
+    path.write_bytes(data.replace(old, new, 1))
+    with pytest.raises(MeshError, match=r"misspelt\.step: .*type '" + new[2:-1].decode()
+                       + "', which the STEP reader does not know"):
+        load_mesh(path)
+    monkeypatch.setattr(meshes, "_step_vocabulary", lambda: None)
+    whole, part = load_mesh(BOTTLE_STEP), load_mesh(path)  # what the check prevents
+    assert sum(map(len, (p.faces for p in part.parts))) < sum(
+        map(len, (p.faces for p in whole.parts)))
+
+
+def test_the_step_readers_vocabulary_knows_every_type_of_the_shipped_steps():
+    vocabulary = meshes._step_vocabulary()
+    assert vocabulary is not None  # the test machines are Linux, with cascadio's libraries
+    for path in [*sorted(DATA.glob("*.step")), BOTTLE_STEP]:
+        assert sniff.check_step(path, vocabulary) is None, path
 
 
 def test_step_that_never_finishes_is_stopped_at_the_timeout(tmp_path):

@@ -68,15 +68,56 @@ _STEP_DEFINITION = re.compile(rb"#(\d+)\s*=")
 _STEP_REFERENCE = re.compile(rb"#(\d+)")
 
 
-def check_step(path: pathlib.Path) -> str | None:
-    """Check the ISO 10303-21 header, the end marker and that every reference is defined.
+#: An entity instance's type: ``#12 = CARTESIAN_POINT(``. Complex instances
+#: (``#12 = ( A() B() )``) are not checked.
+_STEP_INSTANCE_TYPE = re.compile(rb"#\d+\s*=\s*([^\s(#;=]+)\s*\(")
+_STEP_NAME = re.compile(rb"[A-Z][A-Z0-9_]*")
+#: The type names in a reader's binary: upper-case runs ending in a NUL.
+_BINARY_NAME = re.compile(rb"[A-Z][A-Z0-9_]{2,}(?=\x00)")
+
+
+def step_vocabulary(libraries: list[pathlib.Path]) -> bytes | None:
+    """The entity type names a STEP reader's libraries hold, as one NUL-separated blob:
+    ``b"NAME\\0" in blob`` says the reader knows ``NAME``. The linker merges a string
+    into the tail of a longer one (``LINE`` is the end of ``POLYLINE``), so the test is
+    "ends one of the strings", which the blob's substring search gives. ``None`` when no
+    library is found (the check is then skipped)."""
+    chunks = []
+    for library in libraries:
+        try:
+            chunks.extend(_BINARY_NAME.findall(library.read_bytes()))
+        except OSError:
+            continue
+    return b"\x00" + b"\x00".join(chunks) + b"\x00" if chunks else None
+
+
+def _unknown_step_type(body: bytes, vocabulary: bytes) -> str | None:
+    """The first entity type of a DATA section the reader does not know, or None."""
+    seen: set[bytes] = set()
+    for match in _STEP_INSTANCE_TYPE.finditer(body):
+        name = match.group(1)
+        if name in seen:
+            continue
+        seen.add(name)
+        if not _STEP_NAME.fullmatch(name) or name + b"\x00" not in vocabulary:
+            return name.decode("ascii", "backslashreplace")
+    return None
+
+
+def check_step(path: pathlib.Path, vocabulary: bytes | None = None) -> str | None:
+    """Check the ISO 10303-21 header, the end marker, that every reference is defined and,
+    given the reader's ``vocabulary`` (:func:`step_vocabulary`), that it knows every
+    entity type.
 
     A STEP cut short and given its end marker back (an interrupted copy, an editor that
     saved half) still reads: OpenCASCADE drops whatever refers to the missing entities
     and hands over the rest without a word (half of the bundled bottle loads as one part
     of 5,300 faces instead of two of 31,448). Writers define every entity they refer to,
     so one reference to an entity the file never defines is a sure sign of a damaged
-    file. The scan is three regular expressions over the DATA section: 2 ms for the
+    file. An entity of a type the reader does not know (one changed letter:
+    ``ADVQNCED_FACE``) is skipped just as silently, with the face or the solid it was:
+    a type missing from the reader's vocabulary is a misspelling, or a schema the reader
+    cannot read. The scan is regular expressions over the DATA section: 2 ms for the
     bundled bottle, 2-3 s for a 43 MB assembly that takes a minute to tessellate.
     """
     head, tail, _ = _head_tail(path)
@@ -101,6 +142,12 @@ def check_step(path: pathlib.Path) -> str | None:
         return (
             f"the file refers to entity #{first}{others}, which it never defines: it looks "
             "truncated or damaged, and reading it would silently lose the shapes that use it"
+        )
+    if vocabulary is not None and (unknown := _unknown_step_type(body, vocabulary)):
+        return (
+            f"it has an entity of type {unknown!r}, which the STEP reader does not know: a "
+            "misspelt or damaged entity, and reading it would silently lose the shape it "
+            "belongs to"
         )
     return None
 

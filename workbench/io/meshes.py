@@ -32,6 +32,7 @@ No Qt and no VTK here.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import importlib.metadata
@@ -501,6 +502,19 @@ def _installed_version(module: str, package: str, path: pathlib.Path, fmt: str) 
 _OCCT_STEP_FAILURES = re.compile(r"ERR Step\w* : ([A-Za-z ]+?) : Fails Count : (\d+)")
 
 
+@functools.cache
+def _step_vocabulary() -> bytes | None:
+    """The entity types cascadio's OpenCASCADE STEP libraries know
+    (:func:`workbench.io._mesh_sniff.step_vocabulary`): read once per process, 0.2 s;
+    None where they are not found beside the package (the check is skipped)."""
+    spec = importlib.util.find_spec("cascadio")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    site = pathlib.Path(next(iter(spec.submodule_search_locations))).parent
+    libraries = sorted(p for p in site.glob("cascadio*/*") if "STEP" in p.name and "TK" in p.name)
+    return sniff.step_vocabulary(libraries)
+
+
 def _load_with_cascadio(
     path: pathlib.Path, suffix: str, timeout_s: float, memory_limit_mb: float
 ) -> _RawScene:
@@ -509,7 +523,8 @@ def _load_with_cascadio(
     is_iges = fmt == "IGES"
     version = _installed_version("cascadio", "cascadio", path, fmt)
     trimesh = _require("trimesh", "trimesh", path, fmt)
-    if problem := (sniff.check_iges if is_iges else sniff.check_step)(path):
+    problem = sniff.check_iges(path) if is_iges else sniff.check_step(path, _step_vocabulary())
+    if problem:
         raise _error(path, problem)
     glb, output = _loader_runner.run_job(
         {"op": "cascadio", "path": str(path.resolve()), "file_type": "iges" if is_iges else "step"},
