@@ -127,6 +127,16 @@ def _old_decimate(part):
     return MeshPart(part.name, vertices, faces, part.colour)
 
 
+def _quadric_decimate(part):
+    """What ``decimate`` did before clustering: fast-simplification in a child on the full
+    part, pymeshlab finishing where it stops short."""
+    from workbench.io import meshes
+
+    vertices, faces = meshes._quadric_decimate(part.vertices, part.faces, TARGET, 600.0,
+                                               meshes.MeshError)
+    return meshes.MeshPart(part.name, vertices, faces, part.colour)
+
+
 def _world(part):
     from workbench.core.collision import CollisionWorld
 
@@ -219,7 +229,7 @@ def _product(name, stl, run_old: bool, postures: int = POSTURES):
     full_world, bvh_full_s, bvh_full_stall = _timed(_world, full)
     rows["bvh_full"] = (bvh_full_s, bvh_full_stall)
     _say(name, f"read {read_s:.1f} s, full BVH {bvh_full_s:.1f} s; clearances on the full mesh")
-    methods = [("new", lambda p: decimate(p, TARGET))]
+    methods = [("quadric", _quadric_decimate), ("new", lambda p: decimate(p, TARGET))]
     if run_old:
         methods.insert(0, ("old", _old_decimate))
     rng = np.random.default_rng(SEED)
@@ -255,26 +265,29 @@ def _product(name, stl, run_old: bool, postures: int = POSTURES):
 
 
 def _read_peers(stl) -> list[str]:
-    """``load_mesh`` with the exact lexicographic merge of duplicate vertices (as before)
-    and with the hashed one (now), alternately, twice each: the medians."""
-    from workbench.io import _mesh_clean as clean
+    """``load_mesh`` with the merge of duplicate vertices by a sort (the fallback, forced)
+    and by the hash table (now), alternately, twice each: the medians."""
+    from workbench.io import _mesh_kernels as kernels
     from workbench.io.meshes import load_mesh
 
-    hashed = clean._group_rows_hashed
-    times = {"lexsort": [], "hashed": []}
+    probes = kernels.MAX_PROBES_PER_ROW
+    times = {"sorted": [], "hashed": []}
     results = {}
-    for _ in range(2):
-        for key in times:
-            clean._group_rows_hashed = hashed if key == "hashed" else (lambda grid: None)
-            t0 = time.perf_counter()
-            results[key] = load_mesh(stl).parts[0]
-            times[key].append(time.perf_counter() - t0)
-    clean._group_rows_hashed = hashed
-    same = all(np.array_equal(getattr(results["lexsort"], a), getattr(results["hashed"], a))
+    try:
+        for _ in range(2):
+            for key in times:
+                kernels.MAX_PROBES_PER_ROW = probes if key == "hashed" else 0
+                t0 = time.perf_counter()
+                results[key] = load_mesh(stl).parts[0]
+                times[key].append(time.perf_counter() - t0)
+    finally:
+        kernels.MAX_PROBES_PER_ROW = probes
+    same = all(np.array_equal(getattr(results["sorted"], a), getattr(results["hashed"], a))
                for a in ("vertices", "faces"))
-    return ["", "Reading the panel's STL (`load_mesh`), the merge of duplicate vertices by "
-            "a lexicographic sort (before) and by a hash (now), alternately, median of 2 each: "
-            f"{np.median(times['lexsort']):.2f} s and {np.median(times['hashed']):.2f} s; "
+    return ["", "Reading the panel's STL again (`load_mesh`, everything imported and "
+            "compiled), the merge of duplicate vertices by a lexicographic sort (the "
+            "fallback) and by the hash table (now), alternately, median of 2 each: "
+            f"{np.median(times['sorted']):.2f} s and {np.median(times['hashed']):.2f} s; "
             f"the same vertices and faces: {same}."]
 
 
@@ -286,7 +299,7 @@ def _table(products) -> list[str]:
              "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for p in products:
         read_s, read_stall = p["read"]
-        for key in ("old", "new"):
+        for key in ("old", "quadric", "new"):
             if key not in p:
                 continue
             r = p[key]
@@ -294,12 +307,14 @@ def _table(products) -> list[str]:
             if p["postures"]:
                 answers = f"{r['clearance_max_mm']:.3f} / {r['clearance_p99_mm']:.3f} mm"
                 changes = f"{r['verdict_changes']} of {p['postures']}"
+            label = {"old": "old: pymeshlab", "quadric": "before: quadric",
+                     "new": "new: vertex clustering"}[key]
             if r["fast"]:
-                key = (f"new: fast-simplification {r['fast']['seconds']:.2f} s to "
-                       f"{r['fast']['faces']:,} faces"
-                       + (", then pymeshlab" if r["fast"]["faces"] > TARGET else ""))
+                label += (f", fast-simplification {r['fast']['seconds']:.2f} s to "
+                          f"{r['fast']['faces']:,} faces"
+                          + (", then pymeshlab" if r["fast"]["faces"] > TARGET else ""))
             lines.append(
-                f"| {p['name']} | {p['faces']:,} | {key} ({r['faces']:,} faces) | "
+                f"| {p['name']} | {p['faces']:,} | {label} ({r['faces']:,} faces) | "
                 f"{read_s:.2f} s | {r['decimate'][0]:.2f} s | {r['bvh'][0]:.2f} s | "
                 f"**{r['ready']:.2f} s** | {read_stall:.2f} / {r['decimate'][1]:.2f} / "
                 f"{r['bvh'][1]:.2f} s | {r['hausdorff_mm']:.3f} mm | "

@@ -223,34 +223,87 @@ def test_pymeshlab_finishes_where_fast_simplification_stops_short(knob, monkeypa
 # The read's merge of duplicate vertices, sped up for big STLs: the same result.
 
 
-def _merge_by_lexsort(vertices, faces):
-    """merge_duplicate_vertices with the exact lexicographic grouping only."""
-    from workbench.io import _mesh_clean as clean
+def _merge_by_dict(vertices, faces, tol):
+    """The merge written the slow, obvious way: a dict from snapped position to the index
+    of its first vertex."""
+    index: dict[tuple, int] = {}
+    group = np.empty(len(vertices), dtype=np.int64)
+    for i, key in enumerate(map(tuple, np.round(vertices / tol).astype(np.int64).tolist())):
+        group[i] = index.setdefault(key, len(index))
+    first = np.empty(len(index), dtype=np.int64)
+    first[group[::-1]] = np.arange(len(vertices))[::-1]  # the lowest index of each group
+    return vertices[first], group[faces]
 
-    grid = np.round(vertices / clean.MERGE_TOLERANCE_M).astype(np.int64)
-    first, inverse = clean._group_rows(grid)
-    order = np.argsort(first, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return vertices[first[order]], rank[inverse][faces]
 
-
-@pytest.mark.parametrize("collide", [False, True])
-def test_the_hashed_merge_gives_the_exact_merge(monkeypatch, collide):
+@pytest.mark.parametrize("probes", [None, 0])
+def test_the_hashed_merge_gives_the_exact_merge(monkeypatch, probes):
     """An STL's triangle soup (every vertex repeated by its facets) merges to the same
-    vertices and faces whichever grouping runs; with every hash forced equal (a collision
-    everywhere) the exact grouping takes over."""
+    vertices and faces as the obvious dict; with no probes allowed (as a file crafted to
+    collide in the hash table would force) the sorted grouping takes over, same result."""
     from workbench.io import _mesh_clean as clean
 
+    if probes is not None:
+        monkeypatch.setattr(clean.kernels, "MAX_PROBES_PER_ROW", probes)
+        rows = np.round(load_mesh(G1000_STL).parts[0].vertices / 1e-9).astype(np.int64)
+        assert not clean.kernels.group_rows(rows.view(np.uint64), clean.kernels.SALT, 0)[2]
     part = load_mesh(G1000_STL).parts[0]
     soup = part.vertices[part.faces].reshape(-1, 3)
     faces = np.arange(len(soup)).reshape(-1, 3)
-    if collide:
-        monkeypatch.setattr(clean, "_HASH_MULTIPLIERS", np.zeros(3, dtype=np.uint64))
-        assert clean._group_rows_hashed(np.round(soup / 1e-9).astype(np.int64)) is None
     vertices, merged_faces, n_merged = clean.merge_duplicate_vertices(soup, faces)
-    expected_vertices, expected_faces = _merge_by_lexsort(soup, faces)
+    expected_vertices, expected_faces = _merge_by_dict(soup, faces, clean.MERGE_TOLERANCE_M)
     np.testing.assert_array_equal(vertices, expected_vertices)
     np.testing.assert_array_equal(merged_faces, expected_faces)
     np.testing.assert_array_equal(vertices, part.vertices)  # the file's own merged order
     assert n_merged == len(soup) - len(part.vertices)
+
+
+# --------------------------------------------------------------------------------------
+# Vertex clustering, decimate's first pass: bounded by the cube's diagonal.
+
+
+def test_clustering_keeps_a_boxs_faces_flat_and_its_corners_sharp():
+    """A 20 x 30 x 10 mm box cut into 49,152 triangles, clustered in 1 mm cubes: far fewer
+    faces, every vertex still on the box's surface (the planes' quadric puts a flat cube's
+    point on its plane, an edge cube's on the edge) and the 8 corners kept, all within
+    0.1 um (a ten-thousandth of a cube: the pull towards the mean)."""
+    import trimesh
+
+    from workbench.io import _mesh_clean as clean
+
+    box = trimesh.creation.box(extents=(0.02, 0.03, 0.01))
+    vertices, faces = box.vertices, box.faces
+    for _ in range(6):
+        vertices, faces = trimesh.remesh.subdivide(vertices, faces)
+    assert len(faces) == 12 * 4**6
+    points, kept = clean.cluster_vertices(vertices, faces, 1e-3)
+    assert 0 < len(kept) < len(faces) / 4
+    half = np.array([0.01, 0.015, 0.005])
+    outside = np.abs(points) - half  # <= 0 inside; the surface is where the largest is 0
+    np.testing.assert_allclose(outside.max(axis=1), 0.0, atol=1e-7)
+    corners = np.array(np.meshgrid(*[[-h, h] for h in half])).reshape(3, -1).T
+    assert all(np.linalg.norm(points - c, axis=1).min() < 1e-7 for c in corners)
+
+
+def test_clustering_moves_the_surface_less_than_the_cubes_diagonal(knob, panel):
+    """The bound decimate relies on, measured by the independent distance on real CAD."""
+    from workbench.io import _mesh_clean as clean
+
+    for part in (knob, panel):
+        points, kept = clean.cluster_vertices(part.vertices, part.faces, meshes.CLUSTER_CELL_M)
+        assert len(kept) < len(part.faces)
+        copy = MeshPart(part.name, points, kept)
+        assert deviation_m(part, copy) < meshes.CLUSTER_CELL_M * np.sqrt(3.0)
+    assert meshes.CLUSTER_CELL_M * np.sqrt(3.0) <= TOLERANCE_M / 2
+
+
+def test_the_quick_collision_copy_clusters_only_a_big_part(knob):
+    """What a drag before the first analysis checks against: a small part as it is, a big
+    one clustered in this process, within the cube's diagonal of it."""
+    from workbench.io.geometry import quick_collision_copy
+
+    same = quick_collision_copy(knob.vertices, knob.faces, collision_faces=len(knob.faces))
+    assert same[0] is knob.vertices and same[1] is knob.faces
+    vertices, faces = quick_collision_copy(knob.vertices, knob.faces, collision_faces=1000)
+    assert len(faces) < len(knob.faces)
+    copy = MeshPart(knob.name, vertices, faces)
+    assert deviation_m(knob, copy) < meshes.CLUSTER_CELL_M * np.sqrt(3.0)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.io import _mesh_kernels as kernels
+
 #: Vertices closer than this (per axis, in metres) are one vertex.  One nanometre is far
 #: below any CAD or scan tolerance yet above the float32 noise of a part a metre across,
 #: so it merges what exporters duplicated (STL facets, cascadio's per-B-rep-face
@@ -22,54 +24,52 @@ MERGE_TOLERANCE_M = 1e-9
 #: that :func:`merge_duplicate_vertices` snaps to.
 MAX_COORDINATE_M = 1e6
 
+#: How strongly :func:`cluster_vertices` pulls a cube's point towards the mean of its
+#: vertices, relative to the planes' weight: enough to pick one point where the planes
+#: leave a line or a plane free (a flat or an edge cube), too little to move a point the
+#: planes fix (a corner) by more than a millionth of its distance from the mean (a
+#: nanometre in a millimetre cube), and the 3 x 3 solve stays well conditioned (1e6).
+CLUSTER_REGULARISATION = 1e-6
 
-def _group_rows(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Group equal integer rows: the first index of every group and each row's group.
 
-    A stable lexicographic sort is used rather than ``np.unique(axis=0)``, which compares
-    rows as byte strings: 1.8 s against 10 s for the 3.9M vertices of a 1.3M-facet STL.
-    Groups come out in sorted order; each starts at its lowest row index.
-    """
-    order = np.lexsort(grid.T[::-1])
-    ordered = grid[order]
-    starts = np.ones(len(grid), dtype=bool)
+def _group_rows_sorted(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Group equal integer rows by a stable lexicographic sort: the first index of every
+    group in order of first appearance, and each row's group. O(n log n) whatever the
+    rows; :func:`group_rows` falls back to it when its hash table probes too long."""
+    order = np.lexsort(rows.T[::-1])
+    ordered = rows[order]
+    starts = np.ones(len(rows), dtype=bool)
     starts[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
-    inverse = np.empty(len(grid), dtype=np.int64)
-    inverse[order] = np.cumsum(starts) - 1
-    return order[starts], inverse
+    sorted_group = np.cumsum(starts) - 1
+    first = order[starts]  # the stable sort puts each group's lowest index first
+    by_appearance = np.argsort(first, kind="stable")
+    rank = np.empty_like(by_appearance)
+    rank[by_appearance] = np.arange(len(by_appearance))
+    group = np.empty(len(rows), dtype=np.int64)
+    group[order] = rank[sorted_group]
+    return first[by_appearance], group
 
 
-#: Odd 64-bit multipliers of :func:`_group_rows_hashed`'s row hash (from SplitMix64).
-_HASH_MULTIPLIERS = np.array(
-    [0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB], dtype=np.uint64
-)
+def group_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Group equal rows of an integer array: ``(first, group)``, the first index of every
+    group in order of first appearance and each row's group number.
 
-
-def _group_rows_hashed(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Like :func:`_group_rows` but by one stable sort of a 64-bit hash of each row: the
-    same groups with the same first rows and row-to-group map up to the groups' numbering
-    (here in hash order); ``None`` if two different rows share a hash, which the caller
-    then resolves exactly. About 0.6 s against 1.0 s for the 2.6M vertices of an 874k-facet
-    STL (``tests/bench/bench_big_product.py``).
+    One pass of a hash table (:func:`workbench.io._mesh_kernels.group_rows`, 0.15 s for the
+    3.8M vertices of a 1.27M-facet STL where a sort of a 64-bit row hash took 0.7 s), exact
+    (rows are compared, not only hashed); rows that probe the table too long are grouped
+    by a sort instead.
     """
-    g = grid.view(np.uint64)  # two's complement: equal rows, equal words
-    m = _HASH_MULTIPLIERS
-    with np.errstate(over="ignore"):
-        key = g[:, 0] * m[0] + g[:, 1] * m[1] + g[:, 2] * m[2]
-        key ^= key >> np.uint64(31)
-    order = np.argsort(key, kind="stable")
-    ordered_key = key[order]
-    starts = np.empty(len(grid), dtype=bool)
-    starts[:1] = True
-    np.not_equal(ordered_key[1:], ordered_key[:-1], out=starts[1:])
-    inside = ~starts[1:]
-    for column in range(3):
-        values = grid[:, column][order]
-        if np.any(inside & (values[1:] != values[:-1])):
-            return None  # a hash collision inside a run: different rows, one hash
-    inverse = np.empty(len(grid), dtype=np.int64)
-    inverse[order] = np.cumsum(starts) - 1
-    return order[starts], inverse
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    if rows.ndim != 2:
+        raise ValueError(f"rows must be 2-D, got shape {rows.shape}")
+    if len(rows) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    first, group, ok = kernels.group_rows(
+        rows.view(np.uint64), kernels.SALT, kernels.MAX_PROBES_PER_ROW
+    )
+    if ok:
+        return first, group
+    return _group_rows_sorted(rows)
 
 
 def merge_duplicate_vertices(
@@ -78,7 +78,7 @@ def merge_duplicate_vertices(
     """Merge vertices that share a position, keeping the first occurrence's order.
 
     Positions are snapped to a grid of ``tol`` and compared as integers, which is exact
-    and O(n log n); two points within ``tol`` of each other but on both sides of a grid
+    and O(n); two points within ``tol`` of each other but on both sides of a grid
     line stay apart, which is harmless for the duplicates exporters write.
 
     Parameters
@@ -102,16 +102,9 @@ def merge_duplicate_vertices(
     n = len(vertices)
     if n == 0:
         return vertices, faces.astype(np.int64), 0
-    grid = np.round(vertices / tol).astype(np.int64)
-    grouped = _group_rows_hashed(grid)
-    first, inverse = grouped if grouped is not None else _group_rows(grid)
-    # Renumber the groups by first appearance, so that a clean mesh comes back unchanged
-    # and the output does not depend on how the groups happened to sort.
-    order = np.argsort(first, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    merged = vertices[first[order]]
-    return merged, rank[inverse][faces].astype(np.int64), n - len(merged)
+    first, group = group_rows(np.round(vertices / tol).astype(np.int64))
+    merged = vertices[first]
+    return merged, group[faces].astype(np.int64), n - len(merged)
 
 
 def degenerate_face_mask(
@@ -139,16 +132,11 @@ def degenerate_face_mask(
     """
     if len(faces) == 0:
         return np.zeros(0, dtype=bool)
-    repeated = (
-        (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
+    return kernels.degenerate_faces(
+        np.ascontiguousarray(vertices, dtype=np.float64),
+        np.ascontiguousarray(faces, dtype=np.int64),
+        float(tol),
     )
-    tri = vertices[faces]
-    e0 = tri[:, 1] - tri[:, 0]
-    e1 = tri[:, 2] - tri[:, 1]
-    e2 = tri[:, 0] - tri[:, 2]
-    twice_area = np.linalg.norm(np.cross(e0, -e2), axis=1)
-    longest = np.sqrt(np.max([np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)], axis=0))
-    return repeated | (twice_area <= tol * longest)
 
 
 def remove_unreferenced_vertices(
@@ -213,3 +201,64 @@ def face_components(faces: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray
     rank = np.empty(raw.max() + 1, dtype=np.int64)
     rank[np.unique(raw)[order]] = np.arange(len(order))
     return len(order), rank[raw]
+
+
+def cluster_vertices(
+    vertices: np.ndarray, faces: np.ndarray, cell: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Simplify a triangle mesh by quadric vertex clustering (Lindstrom, "Out-of-core
+    simplification of large polygonal models", SIGGRAPH 2000).
+
+    Space is cut into cubes of side ``cell``; all the vertices in one cube become one, at
+    the point that best fits the planes of the faces around them (the cube's summed plane
+    quadrics, lightly pulled towards the vertices' mean where they do not fix a point), held
+    inside the cube. Faces whose corners fall in fewer than three cubes vanish, and repeats
+    are kept once. One pass, O(n).
+
+    What it guarantees: every vertex moves by less than the cube's diagonal,
+    ``cell * sqrt(3)``, so each face's image is that close to it, point for point; the
+    collision copy is that close to the full surface wherever the surface is covered by
+    the faces that remain. What it does not keep: orientation consistency and manifoldness
+    where a cube holds two sheets (both sides of a wall thinner than a cube meet in the
+    middle), which the collision queries do not need.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+        Positions, in the unit of ``cell``.
+    faces : (m, 3) int
+    cell : float
+        The cube's side, > 0.
+
+    Returns
+    -------
+    vertices : (k, 3) float64
+        One per cube that a remaining face uses.
+    faces : (p, 3) int64
+        Distinct faces (as vertex sets) with three distinct cubes and a non-zero area.
+    """
+    vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    if not cell > 0.0:
+        raise ValueError(f"cell must be positive, got {cell!r}")
+    if len(faces) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    low = vertices.min(axis=0)
+    cube = np.floor((vertices - low) / cell).astype(np.int64)
+    first, vertex_cell = group_rows(cube)
+    a_sum, b_sum, mean = kernels.cell_quadrics(vertices, faces, vertex_cell, len(first))
+    cube_low = low + cube[first] * cell
+    points = kernels.cell_representatives(
+        a_sum, b_sum, mean, cube_low, cube_low + cell, CLUSTER_REGULARISATION
+    )
+    cells = vertex_cell[faces]
+    distinct = (cells[:, 0] != cells[:, 1]) & (cells[:, 1] != cells[:, 2]) & (
+        cells[:, 2] != cells[:, 0]
+    )
+    cells = cells[distinct]
+    if len(cells):
+        kept, _ = group_rows(np.sort(cells, axis=1))
+        cells = cells[kept]
+        cells = cells[~degenerate_face_mask(points, cells, tol=cell * 1e-6)]
+    points, cells, _ = remove_unreferenced_vertices(points, cells)
+    return points, cells

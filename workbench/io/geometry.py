@@ -14,18 +14,35 @@ from collections.abc import Callable
 
 import numpy as np
 
-from workbench.io.meshes import LoadedMesh, MeshError, decimate, load_mesh
+from workbench.io import _mesh_clean as clean
+from workbench.io.meshes import CLUSTER_CELL_M, LoadedMesh, MeshError, decimate, load_mesh
 
-__all__ = ["GeometryCache", "load_layout_geometry", "load_part_meshes"]
+__all__ = ["GeometryCache", "load_layout_geometry", "load_part_meshes", "quick_collision_copy"]
 
 #: Parts with more faces than this are checked against a decimated copy of this many faces.
 COLLISION_FACES = 50_000
 #: The stated tolerance of the collision answers (m): the copy's surface within this of the
-#: full one, so a clearance ("clear by d mm") within this of the full mesh's. Measured, not
-#: guaranteed (``docs/performance.md``, "A big product"): a 1.27M-face panel's copy within
-#: 1.6 mm, its clearances within 0.10 mm over 300 arm postures; a 1.08M-face knob's within
-#: 0.37 mm (``tests/io/test_decimate.py`` checks both kinds on real parts).
+#: full one, so a clearance ("clear by d mm") within this of the full mesh's. Vertex
+#: clustering, decimate's first pass, guarantees 0.87 mm (``meshes.CLUSTER_CELL_M``); the
+#: quadric pass after it, only for a part still above the target, is measured, not
+#: guaranteed (``docs/performance.md``, "A big product": a 1.27M-face panel's copy within
+#: 0.019 mm, its clearances within 0.020 mm over 300 arm postures; ``tests/io/
+#: test_decimate.py`` checks both passes on real parts).
 COLLISION_TOLERANCE_M = 2e-3
+
+
+def quick_collision_copy(vertices: np.ndarray, faces: np.ndarray,
+                         collision_faces: int = COLLISION_FACES) -> tuple[np.ndarray, np.ndarray]:
+    """A part's mesh for collision checks at once, without a child process: as it is when
+    it has at most ``collision_faces`` faces, else its vertex clustering in
+    :data:`workbench.io.meshes.CLUSTER_CELL_M` cubes (within 0.87 mm of it, one pass:
+    0.25 s for 1.27M faces, where fcl's BVH of the full mesh takes 5-15 s holding the
+    GIL). For what cannot wait for :class:`GeometryCache` (a drag before the first
+    analysis); it may keep more than ``collision_faces`` faces."""
+    if len(faces) <= collision_faces:
+        return vertices, faces
+    clustered = clean.cluster_vertices(vertices, faces, CLUSTER_CELL_M)
+    return clustered if len(clustered[1]) else (vertices, faces)
 
 
 def _select(loaded: LoadedMesh, node: str | None, part_id: str):

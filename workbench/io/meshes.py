@@ -52,6 +52,7 @@ from workbench.io import _mesh_clean as clean
 from workbench.io import _mesh_sniff as sniff
 
 __all__ = [
+    "CLUSTER_CELL_M",
     "DECIMATE_TIMEOUT_S",
     "LOAD_MEMORY_LIMIT_MB",
     "LOAD_TIMEOUT_S",
@@ -88,6 +89,14 @@ MAX_FILE_MB = 512
 #: Most a 3MF's zip entries may decompress to, in all (MiB). A 3MF of 1.3M triangles
 #: holds 116 MB of XML and peaked at 2.3 GB while trimesh parsed it.
 MAX_3MF_XML_MB = 256
+#: The cube of :func:`decimate`'s first pass, vertex clustering (m). No vertex moves by
+#: more than its diagonal, 0.87 mm: under half the collision tolerance
+#: (:data:`workbench.io.geometry.COLLISION_TOLERANCE_M`, 2 mm), leaving the rest to the
+#: quadric pass that follows where clustering alone does not reach the target. Half a
+#: millimetre keeps what a hand meets on a control (a 1 mm rib, a knurl's 0.5 mm pitch
+#: collapses to its mean surface) and takes a CAD exporter's dense STL to what its shape
+#: needs: a 1.27M-face panel to 41,781 faces, a 1.08M-face knob to 9,328.
+CLUSTER_CELL_M = 0.5e-3
 #: Wall-clock limit for one decimation (s), for each of its child processes. A 1.27M-face
 #: part took 5.5-11.5 s to 50,000 faces on a loaded 2-core machine (pymeshlab alone 30-59 s).
 DECIMATE_TIMEOUT_S = 300.0
@@ -917,19 +926,21 @@ def _split_components(part: MeshPart, stem: str) -> list[MeshPart]:
 def decimate(
     part: MeshPart, target_faces: int, *, timeout_s: float = DECIMATE_TIMEOUT_S
 ) -> MeshPart:
-    """A copy of ``part`` with at most ``target_faces`` faces, for display or collision.
+    """A copy of ``part`` with at most ``target_faces`` faces, for the collision checks.
 
-    Quadric edge collapse by fast-simplification (the decimator trimesh uses), run in a
-    child process with a timeout, on the part centred and in millimetres
-    (:data:`DECIMATE_UNIT_M`). A child and not this process: the library keeps its mesh
-    in global variables (two threads decimating at once would mix them), holds the GIL
-    for the whole simplification (a worker thread doing it froze the GUI thread for
-    2.7 s on a 1M-face part), and cannot be stopped from outside; the child costs its
-    start and the arrays' copy (well under a second for 1M faces), and a worker thread
-    waiting for it leaves the GUI thread free (a 0.03 s stall, measured). Where fast-simplification
-    stops above the target (its collapses must keep every angle above 2.6 deg, which
-    long thin CAD strips can block), pymeshlab's quadric edge collapse with planar
-    quadrics finishes the job from that much smaller mesh, in its own child.
+    First quadric vertex clustering in cubes of :data:`CLUSTER_CELL_M`
+    (:func:`workbench.io._mesh_clean.cluster_vertices`): one compiled pass in this process
+    (0.25 s for 1.27M faces, the GIL released), which moves no vertex by more than the
+    cube's diagonal (0.87 mm) and takes the dense tessellation of CAD surfaces to what
+    their shape needs. Only where that is still above the target (a large, finely shaped
+    part), quadric edge collapse by fast-simplification (the decimator trimesh uses) takes
+    the clustered copy the rest of the way, in a child process with a timeout, on the part
+    centred and in millimetres (:data:`DECIMATE_UNIT_M`). A child and not this process: the
+    library keeps its mesh in global variables (two threads decimating at once would mix
+    them), holds the GIL for the whole simplification, and cannot be stopped from outside.
+    Where fast-simplification stops above the target (its collapses must keep every angle
+    above 2.6 deg, which long thin CAD strips can block), pymeshlab's quadric edge collapse
+    with planar quadrics finishes the job, in its own child.
 
     Parameters
     ----------
@@ -945,19 +956,17 @@ def decimate(
     -------
     MeshPart
         Same name and colour; the shape is approximated, so keep the full mesh for the
-        final exact checks. Quadric decimation minimises the error, it does not cap it:
-        the stated tolerance is measured (``docs/performance.md``, "A big product";
-        :data:`workbench.io.geometry.COLLISION_TOLERANCE_M`, 2 mm): a 1.27M-face panel
-        cut to 50,000 faces moved its surface by up to 1.6 mm (sampled Hausdorff
-        distance; pymeshlab alone 0.75 mm), and the arm's clearance to it by at most
-        0.10 mm over 300 postures near it (pymeshlab alone 0.21 mm).
+        final exact checks. Clustering alone bounds the error by the cube's diagonal; a
+        quadric pass after it minimises the error, it does not cap it. Measured
+        (``docs/performance.md``, "A big product"), against the stated tolerance
+        :data:`workbench.io.geometry.COLLISION_TOLERANCE_M` (2 mm).
 
     Raises
     ------
     MeshError
-        When fast-simplification is missing, crashes, runs out of time or returns no
-        faces, or when it stops above the target and pymeshlab is missing, fails or
-        cannot reach it either; the message names the part.
+        When the quadric pass is needed and fast-simplification is missing, crashes, runs
+        out of time or returns no faces, or stops above the target and pymeshlab is
+        missing, fails or cannot reach it either; the message names the part.
     """
     if not isinstance(part, MeshPart):
         raise TypeError(f"decimate needs a MeshPart, got {type(part).__name__}")
@@ -971,14 +980,36 @@ def decimate(
     def error(problem: str) -> MeshError:
         return MeshError(f"part {part.name!r}: decimating to {target_faces} faces: {problem}")
 
-    centre = 0.5 * (part.vertices.min(axis=0) + part.vertices.max(axis=0))
+    vertices, faces = clean.cluster_vertices(part.vertices, part.faces, CLUSTER_CELL_M)
+    if len(faces) == 0:  # a part smaller than a cube: leave it all to the quadric pass
+        vertices, faces = part.vertices, part.faces
+    if len(faces) > target_faces:
+        vertices, faces = _quadric_decimate(vertices, faces, int(target_faces), timeout_s,
+                                            error)
+    vertices, faces, _ = clean.remove_unreferenced_vertices(vertices, faces)
+    try:
+        return MeshPart(part.name, vertices, faces, part.colour)
+    except ValueError as exc:
+        raise error(f"the decimation returned a broken mesh ({exc})") from None
+
+
+def _quadric_decimate(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    target_faces: int,
+    timeout_s: float,
+    error: Callable[[str], MeshError],
+) -> tuple[np.ndarray, np.ndarray]:
+    """fast-simplification, then pymeshlab where it stops above the target, both in a
+    child, on the mesh centred and in millimetres; the result in the input's frame."""
+    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
     scale = 1.0 / DECIMATE_UNIT_M
     vertices, faces = _fast_simplify(
-        (part.vertices - centre) * scale, part.faces, int(target_faces), timeout_s, error
+        (vertices - centre) * scale, faces, target_faces, timeout_s, error
     )
     if len(faces) > target_faces:
         meshes = _pymeshlab_runner.run_job(
-            {"op": "decimate", "target_faces": int(target_faces)},
+            {"op": "decimate", "target_faces": target_faces},
             timeout_s=timeout_s,
             what=f"pymeshlab decimation (fast-simplification stopped at {len(faces)} faces)",
             error=error,
@@ -989,11 +1020,7 @@ def decimate(
             raise error(f"pymeshlab stopped at {len(faces)} faces")
     if len(faces) == 0:
         raise error("the decimation left no faces")
-    vertices, faces, _ = clean.remove_unreferenced_vertices(vertices, faces)
-    try:
-        return MeshPart(part.name, vertices / scale + centre, faces, part.colour)
-    except ValueError as exc:
-        raise error(f"the decimation returned a broken mesh ({exc})") from None
+    return vertices / scale + centre, faces
 
 
 def _fast_simplify(

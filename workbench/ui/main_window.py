@@ -948,7 +948,10 @@ class MainWindow(QMainWindow):
     # -- dragging a control (live posture) ---------------------------------------------
     def _drag_geometry(self) -> dict | None:
         """The product as the collision checks see it, for a drag: the last analysis'
-        geometry if it is for these parts, else the 3D view's meshes (already loaded)."""
+        geometry if it is for these parts, else the 3D view's meshes (already loaded),
+        a big part's clustered at once (``io.geometry.quick_collision_copy``)."""
+        from workbench.io.geometry import quick_collision_copy
+
         if not self.runner.collisions:
             return None
         geometry = self.runner.geometry_for(self.layout)
@@ -959,7 +962,7 @@ class MainWindow(QMainWindow):
             if part.id in self.viewport.errors:
                 continue
             try:
-                out[part.id] = self.viewport.meshes.arrays(part)
+                out[part.id] = quick_collision_copy(*self.viewport.meshes.arrays(part))
             except ValueError:
                 continue
         return out
