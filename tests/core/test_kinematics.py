@@ -126,3 +126,58 @@ def test_presets_use_the_anthropometry():
     np.testing.assert_array_equal(small.lower, large.lower)
     with pytest.raises(ValueError, match="99X"):
         Arm.preset("99X")
+
+
+# -- each equation once: the compiled kernels pinned to the numpy reference ----------------
+def _random_postures(n=200, seed=12):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-np.pi, np.pi, (n, 7))
+
+
+def test_the_compiled_chain_equals_the_numpy_reference(arm):
+    """forward_batch, _segment_rotations, _grasp_point and _chain (the kernels' forward
+    kinematics) against _forward_right on random postures, any angles."""
+    from workbench.core import swivel
+
+    q = _random_postures()
+    ref = _forward_right(arm, q)
+    lu, lf, _, _, _, h2g_rot, h2g_t = arm.kernel_args
+    elbow, wrist, grasp = np.empty((len(q), 3)), np.empty((len(q), 3)), np.empty((len(q), 4, 4))
+    swivel.forward_batch(lu, lf, h2g_rot, h2g_t, q, elbow, wrist, grasp)
+    np.testing.assert_allclose(elbow, ref.elbow, atol=1e-12)
+    np.testing.assert_allclose(wrist, ref.wrist, atol=1e-12)
+    np.testing.assert_allclose(grasp, ref.grasp, atol=1e-12)
+    jac = np.empty((6, 7))
+    for i in range(0, len(q), 10):
+        sh, fore, hand = swivel._segment_rotations(q[i])
+        np.testing.assert_allclose(sh, ref.upper_arm[i], atol=1e-12)
+        np.testing.assert_allclose(fore, ref.forearm[i], atol=1e-12)
+        np.testing.assert_allclose(hand, ref.hand[i, :3, :3], atol=1e-12)
+        tip, wrist_i = swivel._grasp_point(q[i], lu, lf, h2g_rot, h2g_t)
+        np.testing.assert_allclose(tip, ref.grasp[i, :3, 3], atol=1e-12)
+        np.testing.assert_allclose(wrist_i, ref.wrist[i], atol=1e-12)
+        np.testing.assert_allclose(swivel._grasp_rotation(q[i], h2g_rot), ref.grasp[i, :3, :3],
+                                   atol=1e-12)
+        tip, rot = swivel._chain(q[i], lu, lf, h2g_rot, h2g_t, jac)
+        np.testing.assert_allclose(tip, ref.grasp[i, :3, 3], atol=1e-12)
+        np.testing.assert_allclose(rot, ref.grasp[i, :3, :3], atol=1e-12)
+        np.testing.assert_allclose(jac, jacobian(arm, q[i]), atol=1e-10)
+
+
+def test_the_compiled_equation_2_equals_the_numpy_reference(arm):
+    """swivel._estimate (stage 1 in every solve) against posture.sensorimotor_estimate on
+    random wrists in and around the reach: the same elbow, and a posture whose upper arm
+    and forearm point as Eq. 2 says."""
+    from workbench.core import posture, swivel
+
+    rng = np.random.default_rng(3)
+    wrists = rng.uniform(-0.6, 0.6, (300, 3))
+    upper_dir, fore_dir, _ = posture.sensorimotor_estimate(wrists)
+    lu, _, _, _, functional, _, _ = arm.kernel_args
+    q = np.empty(7)
+    for w, up, fo in zip(wrists, upper_dir, fore_dir, strict=True):
+        elbow = swivel._estimate(w, lu, functional, q)
+        np.testing.assert_allclose(elbow, lu * up, atol=1e-12)
+        frames = _forward_right(arm, q)
+        np.testing.assert_allclose(frames.elbow, lu * up, atol=1e-9)
+        np.testing.assert_allclose(-frames.forearm[:, 2], fo, atol=1e-9)  # elbow to wrist

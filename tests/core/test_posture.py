@@ -94,6 +94,41 @@ def test_solve_and_solve_many_agree(arm, random_postures):
                                    batch.q[i], atol=1e-9)
 
 
+def _assert_same_solution(a, b):
+    for name in ("q", "elbow", "wrist", "grasp", "hand2grasp"):
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-12, err_msg=name)
+    for name in ("position_error_m", "orientation_error_deg", "swivel_deg", "shortfall_m"):
+        assert getattr(a, name) == pytest.approx(getattr(b, name), abs=1e-12), name
+    for name in ("converged", "joints_at_limit", "message", "iterations", "grasp_choice",
+                 "note", "flip_code", "freedom_theta"):
+        assert getattr(a, name) == getattr(b, name), name
+    assert [s.name for s in a.stages] == [s.name for s in b.stages]
+    for sa, sb in zip(a.stages, b.stages, strict=True):
+        for name in ("q", "elbow", "wrist", "grasp_position"):
+            np.testing.assert_allclose(getattr(sa, name), getattr(sb, name), atol=1e-12)
+        assert sa.swivel_deg == pytest.approx(sb.swivel_deg, abs=1e-12)
+
+
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_a_single_full_pose_solves_as_in_a_batch(random_postures, side):
+    """solve() takes a shortcut for one full pose (one compiled call): every field of its
+    Solution, every stage, equal to solve_many's, for reachable targets and for targets
+    pushed out of reach (stage 4, a shortfall, joints at their limits), on either arm."""
+    arm = Arm.preset("50M", side=side).with_grasp(transform(translation=[0.0, 0.0, 0.08]))
+    _, frames = random_postures
+    grasps = frames.grasp[:60].copy()
+    if side == "left":
+        grasps[:, :3, 3] = grasps[:, :3, 3] @ MIRROR_X
+        grasps[:, :3, :3] = MIRROR_X @ grasps[:, :3, :3] @ MIRROR_X
+    far = grasps[:20].copy()
+    far[:, :3, 3] *= 1.6
+    targets = [Target.from_grasp(g) for g in np.concatenate([grasps, far])]
+    batch = solve_many(arm, targets)
+    assert 0 < int(np.sum(~batch.converged)) < len(targets)
+    for i, target in enumerate(targets):
+        _assert_same_solution(solve(arm, target), batch[i])
+
+
 # -- stage 1: the conventions pinned down ----------------------------------------------------
 def test_equation_2_lands_5_to_12_cm_from_the_wrist_in_its_fitted_range(arm):
     """conventions.md: over R 30-55 cm, chi and psi within 40 deg, Eq. 2 with these conventions

@@ -70,6 +70,10 @@ class Frames:
 
 
 def _forward_right(arm: Arm, q: np.ndarray) -> Frames:
+    """The chain of docs/kinematics.md in the right-arm frame, in numpy: the documented
+    reference. The compiled kernels write it for speed (``swivel._segment_rotations``,
+    ``swivel.forward_batch``, ``swivel._chain`` with its Jacobian); ``tests/core/
+    test_kinematics.py`` pins each equal to this on random postures."""
     lu, lf = arm.upper_arm_m, arm.forearm_m
     upper_arm = shoulder_rotation(q)
     forearm = upper_arm @ rot_x(q[..., 3])

@@ -373,6 +373,10 @@ def spherical_coordinates(point_m: np.ndarray):
 def sensorimotor_estimate(wrist_m: np.ndarray):
     """Eq. 2 (Soechting and Flanders): upper-arm and forearm unit directions for a wrist.
 
+    The numpy reference of the compiled ``swivel._estimate`` (stage 1 of every solve);
+    both read ``swivel.EQ2_COEFFICIENTS``, and ``tests/core/test_kinematics.py`` pins
+    them equal on random wrists.
+
     Parameters
     ----------
     wrist_m : (..., 3) float
@@ -386,10 +390,9 @@ def sensorimotor_estimate(wrist_m: np.ndarray):
         ``theta, beta, eta, alpha`` in degrees.
     """
     r, chi, psi = spherical_coordinates(wrist_m)
-    theta = -4.0 + 1.10 * r + 0.90 * psi
-    beta = 39.4 + 0.54 * r - 1.06 * psi
-    eta = 13.2 + 0.86 * chi + 0.11 * psi
-    alpha = -10.0 + 1.08 * chi - 0.35 * psi
+    c = swivel.EQ2_COEFFICIENTS
+    theta, beta, eta, alpha = (c[k, 0] + c[k, 1] * r + c[k, 2] * chi + c[k, 3] * psi
+                               for k in range(4))
     th, be, et, al = (np.radians(v) for v in (theta, beta, eta, alpha))
     upper_dir = np.stack([np.sin(th) * np.sin(et), np.sin(th) * np.cos(et), -np.cos(th)], -1)
     fore_dir = np.stack([np.sin(be) * np.sin(al), np.sin(be) * np.cos(al), np.cos(be)], -1)
@@ -737,12 +740,8 @@ def solve_many(arm: Arm, targets, adjust: bool = True) -> SolutionBatch:
                 | (np.abs(q - arm.upper) < AT_LIMIT_TOL_RAD))
     messages = [""] * n
     for i in np.flatnonzero(~converged):
-        names = [JOINT_NAMES[j] for j in np.flatnonzero(at_limit[i])]
-        messages[i] = (
-            f"not reached: the best posture within the joint limits stays "
-            f"{pos_err[i] * 1000:.1f} mm and {ori_err[i]:.1f} deg from the target"
-            + (f"; at their limits: {', '.join(names)}" if names else "")
-        )
+        names = tuple(JOINT_NAMES[j] for j in np.flatnonzero(at_limit[i]))
+        messages[i] = _not_reached(pos_err[i], ori_err[i], names)
     all_sw = np.concatenate([np.degrees(stage_sw), swivel_final[None]], 0)
     grasp_points = grasps[..., :3, 3]
     if arm.side == "left":
@@ -797,7 +796,67 @@ def solve(arm: Arm, target: Target) -> Solution:
     """
     if not isinstance(target, Target):
         raise TypeError(f"target: expected a Target, got {type(target).__name__}")
+    if target.kind == "pose":
+        return _solve_one_pose(arm, target)
     return solve_many(arm, [target])[0]
+
+
+def _solve_one_pose(arm: Arm, target: Target) -> Solution:
+    """:func:`solve_many`'s answer for one full-pose target, without its arrays of targets:
+    one compiled call (``swivel.solve_pose_one``) for stages 1-3 and what the solution
+    reports of them, stage 4 only where they fail (``tests/core/test_posture.py`` pins the
+    two paths equal)."""
+    position, rotation = target.position, target.rotation
+    if arm.side == "left":
+        position, rotation = MIRROR_X @ position, mirror_rotation(rotation)
+    position = np.ascontiguousarray(position)
+    rotation = np.ascontiguousarray(rotation)
+    lu, lf, lower, upper, functional, h2g_rot, h2g_t = _arm_args(arm)
+    stage_q, stage_sw = np.empty((4, 7)), np.empty(4)
+    elbow, wrist, grasp, errors = np.empty((4, 3)), np.empty((4, 3)), np.empty((4, 4, 4)), \
+        np.empty(3)
+    feasible = swivel.solve_pose_one(lu, lf, lower, upper, functional, h2g_rot, h2g_t,
+                                     position, rotation, stage_q, stage_sw, elbow, wrist,
+                                     grasp, errors)
+    converged = feasible and errors[0] <= POSITION_TOL_M \
+        and np.degrees(errors[1]) <= ORIENTATION_TOL_DEG
+    iterations = 0
+    if not converged:  # stage 4
+        stage_q[3], iterations, converged = final_adjustment(
+            arm, stage_q[2], Target(position=position, rotation=rotation))
+        swivel.pose_report(lu, lf, h2g_rot, h2g_t, stage_q, position, rotation, elbow,
+                           wrist, grasp, errors)
+        stage_sw[3] = errors[2]
+    q = stage_q[3]
+    pos_err, ori_err = float(errors[0]), float(np.degrees(errors[1]))
+    at_limit = (np.abs(q - arm.lower) < AT_LIMIT_TOL_RAD) | (np.abs(q - arm.upper)
+                                                               < AT_LIMIT_TOL_RAD)
+    joints_at_limit = tuple(JOINT_NAMES[j] for j in np.flatnonzero(at_limit))
+    message = "" if converged else _not_reached(pos_err, ori_err, joints_at_limit)
+    points = grasp[:, :3, 3]
+    final = grasp[3]
+    if arm.side == "left":
+        elbow, wrist, points = elbow @ MIRROR_X, wrist @ MIRROR_X, points @ MIRROR_X
+        final = final.copy()
+        final[:3, :3] = mirror_rotation(final[:3, :3])
+        final[:3, 3] = final[:3, 3] @ MIRROR_X
+    q_deg, sw_deg = np.degrees(stage_q), np.degrees(stage_sw)
+    stages = tuple(StagePosture(name, q_deg[k], elbow[k], wrist[k], points[k],
+                                float(sw_deg[k])) for k, name in enumerate(STAGE_NAMES))
+    return Solution(
+        q=q_deg[3], converged=bool(converged), position_error_m=pos_err,
+        orientation_error_deg=ori_err, elbow=elbow[3], wrist=wrist[3], grasp=final,
+        swivel_deg=float(sw_deg[3]), joints_at_limit=joints_at_limit,
+        shortfall_m=0.0 if converged else pos_err, stages=stages, iterations=int(iterations),
+        message=message, hand2grasp=arm.hand2grasp.copy(),
+    )
+
+
+def _not_reached(pos_err_m: float, ori_err_deg: float, joints_at_limit) -> str:
+    """What a solution that does not converge says (``Solution.message``)."""
+    return (f"not reached: the best posture within the joint limits stays "
+            f"{pos_err_m * 1000:.1f} mm and {ori_err_deg:.1f} deg from the target"
+            + (f"; at their limits: {', '.join(joints_at_limit)}" if joints_at_limit else ""))
 
 
 def swivel_postures(arm: Arm, grasp, swivel_deg) -> tuple[np.ndarray, np.ndarray]:

@@ -211,19 +211,28 @@ def _wrist_rotation(q4, q5, q6):
 
 
 @njit(cache=_CACHE)
-def _grasp_rotation(q, h2g_rot):
-    """Grasp-frame rotation of posture q (forward kinematics, rotation only)."""
+def _segment_rotations(q):
+    """The chain of docs/kinematics.md for posture q: the upper arm's (shoulder), the
+    forearm's and the hand's rotations. ``forward_batch`` writes the same product out in
+    scalars; ``kinematics.forward_many`` is the numpy reference (``tests/core/
+    test_kinematics.py`` pins the three equal)."""
     sh = _mm(_mm(_rot_x(q[0]), _rot_y(-q[1])), _rot_z(q[2]))
     fore = _mm(sh, _rot_x(q[3]))
     hand = _mm(_mm(fore, _forearm2hand()), _wrist_rotation(q[4], q[5], q[6]))
+    return sh, fore, hand
+
+
+@njit(cache=_CACHE)
+def _grasp_rotation(q, h2g_rot):
+    """Grasp-frame rotation of posture q (forward kinematics, rotation only)."""
+    _, _, hand = _segment_rotations(q)
     return _mm(hand, h2g_rot)
 
 
 @njit(cache=_CACHE)
 def _grasp_point(q, lu, lf, h2g_rot, h2g_t):
-    sh = _mm(_mm(_rot_x(q[0]), _rot_y(-q[1])), _rot_z(q[2]))
-    fore = _mm(sh, _rot_x(q[3]))
-    hand = _mm(_mm(fore, _forearm2hand()), _wrist_rotation(q[4], q[5], q[6]))
+    """Grasp point and wrist centre of posture q."""
+    sh, fore, hand = _segment_rotations(q)
     p = np.empty(3)
     for i in range(3):
         p[i] = -lu * sh[i, 2] - lf * fore[i, 2]
@@ -231,6 +240,20 @@ def _grasp_point(q, lu, lf, h2g_rot, h2g_t):
 
 
 # -- stage 1: the sensorimotor estimate (Eqs. 1-2) -----------------------------------------
+#: Eq. 2 (Soechting and Flanders 1989, as Kondo writes it): the upper arm's elevation
+#: ``theta`` and yaw ``eta`` and the forearm's ``beta`` and ``alpha`` (deg), each
+#: ``c0 + cR R + cchi chi + cpsi psi`` of the wrist's distance R (cm), azimuth chi and
+#: elevation psi (deg, Eq. 1). Rows theta, beta, eta, alpha; columns c0, cR, cchi, cpsi.
+#: The one table of the equation: this kernel and ``posture.sensorimotor_estimate`` (the
+#: numpy reference) read it.
+EQ2_COEFFICIENTS = np.array([
+    [-4.0, 1.10, 0.00, 0.90],
+    [39.4, 0.54, 0.00, -1.06],
+    [13.2, 0.00, 0.86, 0.11],
+    [-10.0, 0.00, 1.08, -0.35],
+])
+EQ2_COEFFICIENTS.flags.writeable = False
+
 @njit(cache=_CACHE)
 def _estimate(wrist, lu, functional, q_out):
     """Eq. 2 for a wrist centre: joint angles (functional wrist) into q_out; the elbow."""
@@ -238,10 +261,11 @@ def _estimate(wrist, lu, functional, q_out):
     r = 100.0 * math.sqrt(x * x + y * y + z * z)
     chi = math.degrees(math.atan2(x, y))
     psi = math.degrees(math.atan2(z, math.sqrt(x * x + y * y)))
-    theta = math.radians(-4.0 + 1.10 * r + 0.90 * psi)
-    beta = math.radians(39.4 + 0.54 * r - 1.06 * psi)
-    eta = math.radians(13.2 + 0.86 * chi + 0.11 * psi)
-    alpha = math.radians(-10.0 + 1.08 * chi - 0.35 * psi)
+    c = EQ2_COEFFICIENTS
+    theta = math.radians(c[0, 0] + c[0, 1] * r + c[0, 2] * chi + c[0, 3] * psi)
+    beta = math.radians(c[1, 0] + c[1, 1] * r + c[1, 2] * chi + c[1, 3] * psi)
+    eta = math.radians(c[2, 0] + c[2, 1] * r + c[2, 2] * chi + c[2, 3] * psi)
+    alpha = math.radians(c[3, 0] + c[3, 1] * r + c[3, 2] * chi + c[3, 3] * psi)
     up = np.array([math.sin(theta) * math.sin(eta), math.sin(theta) * math.cos(eta),
                    -math.cos(theta)])
     fo = np.array([math.sin(beta) * math.sin(alpha), math.sin(beta) * math.cos(alpha),
@@ -555,6 +579,39 @@ def solve_pose_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t, positions
         for k in range(3):
             stage_q[k, i] = sq[k]
             stage_sw[k, i] = ss[k]
+
+
+@njit(cache=_CACHE)
+def pose_report(lu, lf, h2g_rot, h2g_t, stage_q, position, rotation, elbow, wrist, grasp,
+                errors):
+    """What a solution reports of its stages (stage_q (4, 7), the last the final posture):
+    the forward kinematics of each into elbow, wrist (4, 3) and grasp (4, 4, 4), and into
+    ``errors`` (3,) the final posture's position error (m), orientation error (rad) for the
+    full-pose target ``position``, ``rotation``, and its swivel about the wrist (rad)."""
+    forward_batch(lu, lf, h2g_rot, h2g_t, stage_q, elbow, wrist, grasp)
+    kind = np.zeros(1, np.int64)
+    pos_err, ori_err = np.empty(1), np.empty(1)
+    task_errors_batch(kind, position.reshape(1, 3), rotation.reshape(1, 3, 3),
+                      np.zeros((1, 3)), grasp[3:], pos_err, ori_err)
+    errors[0], errors[1] = pos_err[0], ori_err[0]
+    n = _unit(wrist[3].copy())
+    a, b = _swivel_basis(n)
+    errors[2] = math.atan2(_dot(elbow[3], b), _dot(elbow[3], a))
+
+
+@njit(cache=_CACHE)
+def solve_pose_one(lu, lf, lower, upper, functional, h2g_rot, h2g_t, position, rotation,
+                   stage_q, stage_sw, elbow, wrist, grasp, errors):
+    """One full-pose target in one call (``posture.solve``): stages 1-3 into stage_q (4, 7)
+    and stage_sw (4,), the third copied as the final posture, and :func:`pose_report` of
+    them; returns feasible (stage 4 is the caller's where it is not enough)."""
+    feasible, _ = _solve_pose(lu, lf, lower, upper, functional, h2g_rot, h2g_t, position,
+                              rotation, _ARM_MASK, _ALL_MASK, stage_q[:3], stage_sw[:3])
+    stage_q[3] = stage_q[2]
+    pose_report(lu, lf, h2g_rot, h2g_t, stage_q, position, rotation, elbow, wrist, grasp,
+                errors)
+    stage_sw[3] = errors[2]
+    return feasible
 
 
 @njit(cache=_CACHE)
