@@ -53,7 +53,7 @@ def _pdf_of_ninety_cells() -> float:
 def _reach_envelope() -> float:
     from workbench.core.arm import Arm
     from workbench.core.posture import warm_up
-    from workbench.render.envelope import reach_envelope
+    from workbench.core.envelope import reach_envelope
 
     warm_up()
     arm = Arm.preset("50M")

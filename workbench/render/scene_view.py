@@ -52,6 +52,7 @@ from vtkmodules.vtkRenderingCore import (
 
 from workbench.core import grasps
 from workbench.core.arm import JOINT_NAMES, Arm
+from workbench.core.envelope import ReachEnvelope, reach_envelope
 from workbench.core.kinematics import forward
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
 from workbench.core.scene import (
@@ -62,7 +63,6 @@ from workbench.core.scene import (
     disconnect_all,
 )
 from workbench.render import actors, cameras, colours
-from workbench.render.envelope import ReachEnvelope, reach_envelope
 
 __all__ = [
     "PICK_TOLERANCE",
