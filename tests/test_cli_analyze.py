@@ -119,14 +119,22 @@ def test_unknown_manikin(capsys):
 
 
 @pytest.mark.slow
-def test_pdf_report_of_a_real_analysis(tmp_path):
+def test_pdf_report_of_a_real_analysis(tmp_path, monkeypatch):
     """The bottle-cap task (the paper's Fig. 6): the PDF is written, its text names the task
-    and every manikin, and its pages render (pdftoppm) with the posture pictures in them."""
+    and every manikin, and its pages render (pdftoppm) with the posture pictures in them.
+    Each mesh file is read once, for the collision checks and the pictures both."""
     import subprocess
 
+    from workbench.io import geometry
+
+    reads = []
+    real_load = geometry.load_mesh
+    monkeypatch.setattr(geometry, "load_mesh",
+                        lambda path, **kw: reads.append(path) or real_load(path, **kw))
     pdf = tmp_path / "cap.pdf"
     assert main(["analyze", str(ROOT / "layouts" / "bottle_cap.json"), "--pdf", str(pdf),
                  "--quiet"]) == 0
+    assert reads and len(reads) == len(set(reads))
     text = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True,
                           text=True, check=True).stdout
     doc_layout = json.loads((ROOT / "layouts" / "bottle_cap.json").read_text())

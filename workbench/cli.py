@@ -302,12 +302,14 @@ def _analyze_and_write(args):
         print(f"workbench: warning: {w}", file=sys.stderr)
     manikins = _manikins_for(layout, args.manikins)
     bar = _ProgressBar(not args.quiet)
-    geometry = None
-    if not args.no_collision:
-        from workbench.io.geometry import load_layout_geometry
+    geometry = meshes = None
+    if not args.no_collision or args.pdf:  # each mesh read once, for both
+        from workbench.io.geometry import collision_geometry, load_part_meshes
 
         try:
-            geometry = load_layout_geometry(layout, progress=bar)
+            meshes = load_part_meshes(layout, progress=bar)
+            if not args.no_collision:
+                geometry = collision_geometry(meshes)
         except MeshError as exc:
             raise UsageError(str(exc)) from None
     result = analyze(layout, geometry, manikins, progress=bar, layout_file=str(args.file))
@@ -324,26 +326,24 @@ def _analyze_and_write(args):
 
         written.append(_written(args.csv, lambda: write_results_csv(results, args.csv)))
     if args.pdf:
-        written.append(_written(args.pdf, lambda: _write_pdf(results, layout, args.pdf, bar)))
+        written.append(_written(args.pdf, lambda: _write_pdf(results, layout, args.pdf, bar,
+                                                             meshes)))
     return result, written
 
 
-def _write_pdf(results: dict, layout, path: Path, bar, meshes: dict | None = None) -> None:
-    """The PDF report with an offscreen rendering of every cell (render -> PNG -> io)."""
+def _write_pdf(results: dict, layout, path: Path, bar, meshes: dict) -> None:
+    """The PDF report with an offscreen rendering of every cell (render -> pictures -> io),
+    from the meshes the analysis read."""
     import os
 
     if not os.environ.get("DISPLAY"):  # headless: VTK's EGL window needs no X server
         os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-    from workbench.io.geometry import load_part_meshes
     from workbench.io.report_pdf import write_report_pdf
     from workbench.render.scene_view import MeshCache
-    from workbench.render.snapshot import overview_png, posture_pngs
+    from workbench.render.snapshot import report_pictures
 
-    cache = MeshCache(meshes if meshes is not None else load_part_meshes(layout))
-    cells = [(c["point"], c["manikin"]) for c in results["cells"]]
-    images = posture_pngs(layout, results, cells, size=(512, 384), mesh_loader=cache,
-                          progress=bar, encoding="jpeg")
-    overview = overview_png(layout, results, mesh_loader=cache)
+    images, overview = report_pictures(layout, results, mesh_loader=MeshCache(meshes),
+                                       progress=bar)
     write_report_pdf(results, path, images=images, overview_png=overview,
                      progress=lambda f, m="": bar(int(100 * f), 100, m))
 

@@ -17,7 +17,8 @@ import numpy as np
 from workbench.io import _mesh_clean as clean
 from workbench.io.meshes import CLUSTER_CELL_M, LoadedMesh, MeshError, decimate, load_mesh
 
-__all__ = ["GeometryCache", "load_layout_geometry", "load_part_meshes", "quick_collision_copy"]
+__all__ = ["GeometryCache", "collision_geometry", "load_layout_geometry", "load_part_meshes",
+           "quick_collision_copy"]
 
 #: Parts with more faces than this are checked against a decimated copy of this many faces.
 COLLISION_FACES = 50_000
@@ -74,8 +75,15 @@ def load_part_meshes(layout, progress: Callable[[int, int, str], None] | None = 
 def load_layout_geometry(layout, collision_faces: int = COLLISION_FACES,
                          progress: Callable[[int, int, str], None] | None = None) -> dict:
     """``part id -> (vertices (n, 3), faces (m, 3))`` for the collision checks."""
+    return collision_geometry(load_part_meshes(layout, progress), collision_faces)
+
+
+def collision_geometry(meshes: dict, collision_faces: int = COLLISION_FACES) -> dict:
+    """``part id -> (vertices, faces)`` for the collision checks from meshes already read
+    (:func:`load_part_meshes`): a part over ``collision_faces`` faces decimated
+    (:func:`workbench.io.meshes.decimate`), the others as they are."""
     out = {}
-    for pid, mesh in load_part_meshes(layout, progress).items():
+    for pid, mesh in meshes.items():
         if len(mesh.faces) > collision_faces:
             mesh = decimate(mesh, collision_faces)
         out[pid] = (np.asarray(mesh.vertices), np.asarray(mesh.faces))

@@ -336,3 +336,23 @@ def _render_with_view(make: Callable[[vtkRenderer], SceneView], size) -> bytes:
             return png_bytes(off.image())
         finally:
             view.close()
+
+
+#: The size of a report's posture pictures (pixels): two to a PDF row at 300 dpi-ish.
+REPORT_PICTURE_SIZE = (512, 384)
+
+
+def report_pictures(layout, results, mesh_loader=None,
+                    progress: Callable[[int, int, str], None] | None = None
+                    ) -> tuple[dict[str, bytes], bytes]:
+    """What the PDF report embeds, the same for the command line and the window: a JPEG
+    of every cell of ``results`` whose point and manikin the layout still has
+    (:func:`posture_pngs`, :data:`REPORT_PICTURE_SIZE`) and the overview PNG
+    (:func:`overview_png`). ``progress(done, total, message)`` after each picture."""
+    points, manikins = set(layout.point_ids), set(layout.manikin_ids)
+    cells = [(c["point"], c["manikin"]) for c in results.get("cells", [])
+             if c["point"] in points and c["manikin"] in manikins]
+    images = posture_pngs(layout, results, cells, size=REPORT_PICTURE_SIZE,
+                          mesh_loader=mesh_loader, progress=progress, encoding="jpeg")
+    return images, overview_png(layout, results, mesh_loader=mesh_loader)
+

@@ -1455,11 +1455,10 @@ class MainWindow(QMainWindow):
         can cancel; events are processed between pictures.
         """
         from workbench.io.report_pdf import write_report_pdf
-        from workbench.render.snapshot import overview_png, posture_pngs
+        from workbench.render.snapshot import report_pictures
 
         results = self.state.results
-        cells = [(c["point"], c["manikin"]) for c in results.get("cells", [])
-                 if c["point"] in self.layout.point_ids
+        cells = [c for c in results.get("cells", []) if c["point"] in self.layout.point_ids
                  and c["manikin"] in self.layout.manikin_ids]
         dialog = QProgressDialog("Rendering the postures...", "Cancel", 0, len(cells) + 1,
                                  self)
@@ -1475,10 +1474,9 @@ class MainWindow(QMainWindow):
                 raise _Cancelled
 
         try:
-            images = posture_pngs(self.layout, results, cells, size=(512, 384),
-                                  mesh_loader=self.viewport.meshes, progress=progress,
-                                  encoding="jpeg")
-            overview = overview_png(self.layout, results, mesh_loader=self.viewport.meshes)
+            images, overview = report_pictures(self.layout, results,
+                                               mesh_loader=self.viewport.meshes,
+                                               progress=progress)
             dialog.setLabelText("Writing the report...")
             dialog.setValue(len(cells) + 1)
             pages = write_report_pdf(results, path, images=images, overview_png=overview)
