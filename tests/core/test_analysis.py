@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 import trimesh
 
-from workbench.core import analysis
-from workbench.core.analysis import RESULTS_FORMAT, analyze
+from workbench.core import cell as cell_module
+from workbench.core.analysis import analyze
 from workbench.core.checks import joint_limit_findings
 from workbench.core.kinematics import forward
 from workbench.core.posture import candidate_postures
 from workbench.core.primitives import Cylinder, PushPoint, Rod
+from workbench.core.results import RESULTS_FORMAT
 from workbench.core.scene import InteractionPoint, Layout, MeshRef, Part, default_manikins
 from workbench.io.geometry import load_layout_geometry
 from workbench.io.layout_file import load_layout
@@ -251,14 +252,14 @@ def test_where_a_clear_posture_exists_the_analysis_reports_one(sample, monkeypat
     that margin has none."""
     layout = load_layout(SAMPLES / sample)
     calls = []
-    real = analysis._resolve
+    real = cell_module._resolve
 
     def spy(*args, **kwargs):
         out = real(*args, **kwargs)
         calls.append((args, out))
         return out
 
-    monkeypatch.setattr(analysis, "_resolve", spy)
+    monkeypatch.setattr(cell_module, "_resolve", spy)
     analyze(layout, load_layout_geometry(layout))
     assert calls, "the sample has colliding natural postures"
     exhaustive = 0
@@ -272,11 +273,11 @@ def test_where_a_clear_posture_exists_the_analysis_reports_one(sample, monkeypat
         k = int(np.argmin(np.max(np.abs(cand.q_deg - found.q_deg), axis=1)))
         assert clear[k], label
         if found.exhausted:  # the budget ran out: a clear one, not necessarily the best
-            assert found.checked == analysis._MAX_CHECKS, label
+            assert found.checked == cell_module._MAX_CHECKS, label
             continue
         exhaustive += 1
         cheapest = cand.cost[clear].min()
-        assert cand.cost[k] <= cheapest + analysis._ROOMIER_COST + 1e-9, label
-        if (clear & ~at_limit & (cand.cost <= cheapest + analysis._ROOMIER_COST)).any():
+        assert cand.cost[k] <= cheapest + cell_module._ROOMIER_COST + 1e-9, label
+        if (clear & ~at_limit & (cand.cost <= cheapest + cell_module._ROOMIER_COST)).any():
             assert not at_limit[k], label
     assert exhaustive >= len(calls) // 2  # most searches end on their own

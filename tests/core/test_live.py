@@ -285,7 +285,7 @@ def test_live_cell_can_move_the_point_alone(panel):
 
 
 def test_cells_near_a_part_are_those_whose_arms_pass_it(panel):
-    from workbench.core.analysis import cells_near
+    from workbench.core.results import cells_near
 
     layout, geometry = panel
     results = analyze(layout, geometry).to_dict()

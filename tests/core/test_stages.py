@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workbench.core.analysis import analyze, stage_postures
+from workbench.core.analysis import analyze
 from workbench.core.collision import CollisionWorld
 from workbench.core.posture import STAGE_NAMES
+from workbench.core.stages import stage_postures
 from workbench.io.geometry import load_layout_geometry
 from workbench.io.layout_file import load_layout
 

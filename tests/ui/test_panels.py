@@ -282,7 +282,7 @@ def test_text_colour_contrasts():
 def test_details_show_a_stage_beyond_a_limit_as_such(qtbot, results):
     """Stepping through the stages shows each stage's joints against the limits: a stage
     beyond one says so, in the problem colour (not a green 'ok')."""
-    from workbench.core.analysis import stage_postures
+    from workbench.core.stages import stage_postures
 
     layout = load_layout(OPERATION_PANEL)
     panel = DetailsPanel()

@@ -15,8 +15,8 @@ does:
 Each :meth:`LiveCell.update` then solves the point's targets (the seed paper's stages 1-3 in
 closed form, stage 4 where they do not reach), judges reach, joint limits, RULA and
 collisions, and returns the cell dict *exactly* as ``analyze(moved layout).to_dict()`` would
-give it: the same code (``analysis._candidates``, ``_solve_one``, ``_judge``, ``_cell``)
-does the work, only the set-up is shared.
+give it: the same code (:mod:`workbench.core.cell`: ``candidates``, ``solve_one``,
+``judge``, ``cell_result``) does the work, only the set-up is shared.
 
 Pure: numpy, fcl; no Qt, no VTK. Not thread-safe: one LiveCell per drag, used from one
 thread (it moves a part of the collision world it holds).
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.core.analysis import _candidates, _cell, _judge, _sides, _solve_one
+from workbench.core.cell import candidates, cell_result, hand_sides, judge, solve_one
 from workbench.core.checks import DEFAULT_SETTINGS, Settings
 from workbench.core.collision import ArmVolumes, CollisionWorld
 from workbench.core.scene import (
@@ -149,16 +149,16 @@ class LiveCell:
     def _evaluate(self, point: InteractionPoint) -> dict:
         m, mi, settings = self._manikin, self._mi, self._settings
         hands, unsolved = [], {}
-        for side in _sides(point):
+        for side in hand_sides(point):
             try:
-                key, targets = _candidates(point, m, mi, side, self._arms)
+                key, targets = candidates(point, m, mi, side, self._arms)
             except ValueError as exc:
                 unsolved[(mi, 0, side)] = str(exc)
                 continue
-            arm, sol, target = _solve_one(self._arms[key], targets, settings)
-            hands.append(_judge(point, m, side, arm, sol, target, self._world, self._volumes,
+            arm, sol, target = solve_one(self._arms[key], targets, settings)
+            hands.append(judge(point, m, side, arm, sol, target, self._world, self._volumes,
                                 settings, max_checks=self._max_checks))
-        return _cell(point, m, hands, unsolved, mi, 0).to_dict()
+        return cell_result(point, m, hands, unsolved, mi, 0).to_dict()
 
     # -- what the drag has moved ------------------------------------------------------------
     @property

@@ -659,7 +659,7 @@ class SceneView:
                    status: str | None) -> None:
         """Draw arms given as results hand dicts (``shoulder_mm``, ``elbow_mm``, ``wrist_mm``,
         ``grasp_mm``, ``q_deg``, ``hand``): a cell's posture, one stage of the algorithm
-        (``core.analysis.stage_postures``) or a live posture during a drag. Replaces any
+        (``core.stages.stage_postures``) or a live posture during a drag. Replaces any
         posture shown; the colour of an out-of-reach line follows ``status``."""
         point = self.layout.point(point_id)
         manikin = self.layout.manikin(manikin_id)

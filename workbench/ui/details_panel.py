@@ -249,7 +249,7 @@ class DetailsPanel(QScrollArea):
 
     @property
     def stages(self) -> list[dict]:
-        """The stage postures on offer (``core.analysis.stage_postures``' dicts)."""
+        """The stage postures on offer (``core.stages.stage_postures``' dicts)."""
         return list(self._stages)
 
     @property
@@ -258,7 +258,7 @@ class DetailsPanel(QScrollArea):
         return self.stage_choice.currentIndex() - 1
 
     def set_stages(self, stages: list[dict]) -> None:
-        """Offer these stage postures (``core.analysis.stage_postures``' dicts); the
+        """Offer these stage postures (``core.stages.stage_postures``' dicts); the
         choice goes back to the analysed result. No signal."""
         self._stages = list(stages)
         with QSignalBlocker(self.stage_choice):

@@ -1071,7 +1071,7 @@ class MainWindow(QMainWindow):
 
     # -- the algorithm's stages for the selected cell -----------------------------------
     def _offer_stages(self) -> None:
-        from workbench.core.analysis import stage_postures
+        from workbench.core.stages import stage_postures
 
         cell = self.details.cell
         if cell is None or self.selected_cell is None or self.state.is_stale(

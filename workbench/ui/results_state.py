@@ -15,7 +15,7 @@ from collections.abc import Callable
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from workbench.core.analysis import ArmSamples
+from workbench.core.results import ArmSamples
 from workbench.core.scene import Layout, Part, connect_all, default_manikins, disconnect_all
 from workbench.render import colours
 
@@ -101,7 +101,7 @@ class ResultsState(QObject):
 
     def _mark_near_parts(self, parts) -> bool:
         """A part that moved, came or went (its old and new selves in ``parts``) can block
-        or free the arms near it: those cells (``core.analysis.cells_near``), and the points
+        or free the arms near it: those cells (``core.results.cells_near``), and the points
         on it, are stale; every point is when the part's extent is unknown."""
         boxes = []
         known = self.part_bounds is not None

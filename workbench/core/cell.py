@@ -1,0 +1,468 @@
+"""One hand at one control: what is solved, the posture chosen, its judgement and the search
+for a collision-free posture.
+
+The one place that says how a cell is evaluated, for :func:`workbench.core.analysis.analyze`,
+the live drag (:mod:`workbench.core.live`) and the stage pictures
+(:mod:`workbench.core.stages`) alike. Where the natural posture collides, the elbow swivel
+(and, where the grasp leaves it free, the spin of the hand about the grasp axis) is searched
+for the collision-free posture nearest the natural one: the obstacle avoidance the paper's
+conclusion names as missing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from workbench.core import grasps
+from workbench.core.arm import Arm
+from workbench.core.checks import (
+    SEVERITIES,
+    Finding,
+    Settings,
+    joint_limit_findings,
+    reach_finding,
+    rula_finding,
+    rula_score,
+    upper_arm_finding,
+)
+from workbench.core.collision import Clearance
+from workbench.core.freedom import FLEX
+from workbench.core.kinematics import forward_many
+from workbench.core.posture import (
+    Candidates,
+    Solution,
+    Target,
+    candidate_postures,
+    solution_at,
+    solve_many,
+)
+from workbench.core.results import CellResult, HandResult, Natural, Resolved, UnsolvedHand
+from workbench.core.scene import InteractionPoint, ManikinPlacement
+from workbench.core.transforms import MIRROR_X
+
+__all__ = [
+    "candidates",
+    "cell_result",
+    "hand_sides",
+    "judge",
+    "posture_key",
+    "solve_one",
+    "to_world",
+]
+
+def hand_sides(point: InteractionPoint) -> tuple[str, ...]:
+    return ("right", "left") if point.hand in ("either", "both") else (point.hand,)
+
+
+def _grasp_for(point: InteractionPoint, side: str):
+    """The primitive and mode a hand holds; for "both" on one primitive, each hand on its half
+    (the right hand on the end towards the body's right)."""
+    hg = point.grasp(side)
+    prim = hg.primitive
+    if point.hand == "both" and point.left is None and hasattr(prim, "axis") \
+            and hasattr(prim, "length"):
+        axis = np.asarray(prim.axis, dtype=float)
+        if axis[0] < 0:  # the half towards +x (the body's right, for a manikin facing +y)
+            axis = -axis
+        shift = 0.25 * prim.length * (1.0 if side == "right" else -1.0)
+        prim = dataclasses.replace(prim, centre=np.asarray(prim.centre) + shift * axis,
+                                   length=0.5 * prim.length)
+    return prim, hg.grasp_mode
+
+
+def _target(manikin: ManikinPlacement, side: str, constraint: grasps.GraspConstraint) -> Target:
+    """The engine's target in the ``side`` shoulder frame: the grasp's nominal frame and the
+    hand's freedom about it, or for an exact constraint its axis or rod."""
+    w2s = manikin.world2shoulder(side)
+    c = constraint.transformed(w2s[:3, :3], w2s[:3, 3])
+    if c.freedom is not None:
+        return Target(c.position, rotation=c.rotation, freedom=c.freedom)
+    return Target(c.position, axis=c.axis, perpendicular_to=c.perpendicular_to)
+
+
+def to_world(s2w: np.ndarray, p) -> np.ndarray:
+    return s2w[:3, :3] @ np.asarray(p, dtype=float) + s2w[:3, 3]
+
+
+def _hand_rotation(arm: Arm, sol: Solution) -> np.ndarray:
+    """The hand frame's rotation of a solution (its own hand: fingers as its grasp chose)."""
+    h2g = arm.hand2grasp if sol.hand2grasp is None else sol.hand2grasp
+    return sol.grasp[:3, :3] @ h2g[:3, :3].T
+
+
+# ---------------------------------------------------------------------------------------
+def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volumes,
+           settings: Settings, max_checks: int | None = None) -> HandResult:
+    """Reach, joint limits, RULA and collisions of one hand's posture. ``max_checks``: the
+    collision-free search's budget (``None``: :func:`_resolve`'s own, as ``analyze`` uses;
+    a live drag may give less, and a search cut short says so in its reason).
+
+    Where the natural posture collides and a collision-free one exists within the arm's and
+    the hand's freedom, that one is the hand's posture (judged, reported and drawn: what
+    the person would do); the natural one and what it hits stay as ``natural`` and a note."""
+    s2w = manikin.shoulder2world(side)
+    shoulder = s2w[:3, 3].copy()
+    clearance = resolved = natural = None
+    if world is not None:
+        clearance = world.arm_clearance(shoulder, to_world(s2w, sol.elbow),
+                                        to_world(s2w, sol.wrist),
+                                        s2w[:3, :3] @ _hand_rotation(arm, sol), volumes,
+                                        point.part)
+        if clearance.collides:
+            resolved = _resolve(point, manikin, side, arm, sol, target, world, volumes,
+                                settings, **({} if max_checks is None
+                                             else {"max_checks": max_checks}))
+            if resolved.found:
+                natural = Natural(sol, to_world(s2w, sol.elbow), to_world(s2w, sol.wrist),
+                                  s2w @ sol.grasp, clearance)
+                sol = solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp)
+                clearance = resolved.clearance
+    elbow, wrist = to_world(s2w, sol.elbow), to_world(s2w, sol.wrist)
+    grasp = s2w @ sol.grasp
+    mirror = MIRROR_X if side == "left" else np.eye(3)
+    midline = abs(float(manikin.world_to_shoulder(side, manikin.position)[0]))
+    rula = rula_score(sol.q, mirror @ sol.elbow, mirror @ sol.wrist, arm, midline, settings)
+    position_reachable = None
+    if not sol.converged and target.kind != "position":
+        # The closed form alone answers whether the point is reachable with the wrist free
+        # enough (stage 4's slow search is not needed for a yes/no).
+        position_reachable = solve_many(arm, [Target(target.position)],
+                                        adjust=False).converged[0]
+    findings = [reach_finding(sol, arm, settings, bool(position_reachable)
+                              if position_reachable is not None else None),
+                *joint_limit_findings(sol.q, arm, settings),
+                upper_arm_finding(sol.elbow, settings), rula_finding(rula, settings)]
+    if clearance is not None:
+        findings.append(_collision_finding(clearance, resolved, natural, settings))
+    return HandResult(side, arm, sol, shoulder, elbow, wrist, grasp, rula, clearance, resolved,
+                      tuple(findings), natural)
+
+
+def _collision_finding(c: Clearance, resolved: Resolved | None, natural: Natural | None,
+                       settings: Settings) -> Finding:
+    figures = c.to_dict()
+    note = ""
+    if natural is not None:
+        hit = natural.clearance
+        deepest = max(hit.hits, key=lambda h: -1 if math.isnan(h.depth_m) else h.depth_m)
+        depth = "" if math.isnan(deepest.depth_m) else f" ({deepest.depth_m * 1000:.0f} mm deep)"
+        how = resolved.reason.removeprefix("a posture clear of it exists with ")
+        note = (f"; the most natural posture would put the {deepest.segment} into "
+                f"{', '.join(hit.parts_hit)}{depth}, avoided with {how}")
+        figures["natural_parts_hit"] = list(hit.parts_hit)
+    if c.collides:
+        deepest = max(c.hits, key=lambda h: -1 if math.isnan(h.depth_m) else h.depth_m)
+        parts = ", ".join(c.parts_hit)
+        depth = "" if math.isnan(deepest.depth_m) else f" ({deepest.depth_m * 1000:.0f} mm deep)"
+        reason = f"the {deepest.segment} hits {parts}{depth}"
+        if resolved is not None:
+            reason += f"; {resolved.reason}"
+        return Finding("collision", "problem", reason, figures)
+    clear_mm = c.min_clearance_m * 1000.0
+    if clear_mm < settings.clearance_warning_mm:
+        return Finding("collision", "warning",
+                       f"the {c.segment} passes {clear_mm:.0f} mm from {c.nearest_part}{note}",
+                       figures)
+    near = (f"{clear_mm:.0f} mm from {c.nearest_part}" if c.nearest_part
+            else f"more than {clear_mm:.0f} mm")
+    return Finding("collision", "ok", f"clear of the product ({near}){note}", figures)
+
+
+#: How many collision queries the search for a clear posture makes per hand in an analysis
+#: (candidates whose palm is already known to hit cost none).
+_MAX_CHECKS = 200
+#: How much less natural (naturalness cost, ``workbench.core.freedom``) a clear posture may
+#: be than the most natural clear one, to keep every joint off its limit and the arm out of
+#: the clearance-warning band: a person keeps a little room where that costs little (an
+#: ENGINEERING CHOICE: 1 = 15 deg of elbow swivel, or 45 deg of forearm rotation).
+_ROOMIER_COST = 1.0
+
+
+def _describe(cand: Candidates, k: int) -> str:
+    """How candidate k differs from the natural posture, for people."""
+    parts = []
+    dsw = float(cand.swivel_change_deg[k])
+    if abs(dsw) >= 2.5:
+        parts.append(f"the elbow swung {abs(dsw):.0f} deg {'out' if dsw > 0 else 'in'}")
+    if cand.flipped[k]:
+        parts.append("the grasp taken the other way round")
+    turn = float(cand.turn_deg[k])
+    if turn >= 2.5 and not cand.flipped[k]:
+        parts.append(f"the hand turned {turn:.0f} deg")
+    slide = float(cand.slide_mm[k])
+    if abs(slide) >= 5.0:
+        parts.append(f"the hand {abs(slide):.0f} mm along the handle")
+    return " and ".join(parts) or "a slightly different posture"
+
+
+class _ClearSearch:
+    """Collision queries over candidate postures, most natural first: the palm depends on
+    the grasp frame alone, so a frame whose palm is inside a part is skipped at no cost for
+    every swivel; only queries count against the budget."""
+
+    def __init__(self, cand: Candidates, world, volumes, part: str, s2w: np.ndarray,
+                 arm: Arm, settings: Settings):
+        self.cand, self.world, self.volumes, self.part = cand, world, volumes, part
+        self.s2w, self.arm, self.settings = s2w, arm, settings
+        self.queries = 0
+        self.palm_hits: set[int] = set()
+        #: The clear candidates found: k -> (elbow, wrist, clearance, grade), the grade
+        #: (a joint at its limit, inside the clearance-warning band); ``cheapest``: the cost
+        #: of the most natural clear one.
+        self.clear: dict[int, tuple] = {}
+        self.cheapest = math.inf
+        self.done = False  # a clear posture with room at the joints and around
+        self.visited = np.zeros(len(cand), dtype=bool)  # queried, or skipped for its palm
+
+    def open(self, ks: np.ndarray) -> np.ndarray:
+        """The candidates among ``ks`` whose palm is not known to hit."""
+        if not self.palm_hits:
+            return ks
+        return ks[~np.isin(self.cand.frame[ks], list(self.palm_hits))]
+
+    def palm_skipped(self, ks: np.ndarray) -> np.ndarray:
+        """The candidates among ``ks`` whose palm is known to hit."""
+        if not self.palm_hits:
+            return ks[:0]
+        return ks[np.isin(self.cand.frame[ks], list(self.palm_hits))]
+
+    def best(self):
+        """The preferred clear candidate, ``(k, elbow, wrist, clearance)``, or None: within
+        the margin of the most natural clear one, the best grade, then the most natural."""
+        near = [k for k in self.clear if self.cand.cost[k] <= self.cheapest + _ROOMIER_COST]
+        if not near:
+            return None
+        k = min(near, key=lambda k: (self.clear[k][3], self.cand.cost[k]))
+        return (k, *self.clear[k][:3])
+
+    def run(self, ks: np.ndarray, budget: int, in_order: bool = True,
+            batch: int = 32) -> None:
+        """Check ``ks`` until ``budget`` queries are spent, or, past the margin of the most
+        natural clear one, no better one can follow. ``in_order``: ``ks`` are every
+        candidate not yet visited up to where the run stops, in order of cost, so that a
+        clear one with room is the answer (the search is done)."""
+        cand = self.cand
+        i = 0
+        while i < len(ks) and self.queries < budget and not self.done:
+            self.visited[self.palm_skipped(ks[i:i + batch])] = True
+            chunk = self.open(ks[i:i + batch])
+            i += batch
+            if len(chunk) == 0:
+                continue
+            frames = forward_many(self.arm, np.radians(cand.q_deg[chunk]))
+            rot, at = self.s2w[:3, :3], self.s2w[:3, 3]
+            elbows, wrists = frames.elbow @ rot.T + at, frames.wrist @ rot.T + at
+            hands = rot @ frames.hand[:, :3, :3]
+            for j, k in enumerate(chunk.tolist()):
+                if self.queries >= budget:
+                    return
+                if cand.cost[k] > self.cheapest + _ROOMIER_COST:
+                    return  # past the margin: no better one further along ``ks``
+                frame = int(cand.frame[k])
+                self.visited[k] = True
+                if frame in self.palm_hits:  # found within this chunk
+                    continue
+                self.queries += 1
+                elbow, wrist, hand_rot = elbows[j], wrists[j], hands[j]
+                if self.world.hand_collides(wrist, hand_rot, self.volumes, self.part):
+                    self.palm_hits.add(frame)
+                    continue
+                if self.world.arm_collides(at, elbow, wrist, hand_rot, self.volumes,
+                                           self.part):
+                    continue
+                c = self.world.arm_clearance(at, elbow, wrist, hand_rot, self.volumes,
+                                             self.part)
+                if c.collides:
+                    continue
+                self.cheapest = min(self.cheapest, float(cand.cost[k]))
+                grade = (self._at_limit(k),
+                         c.min_clearance_m * 1000.0 < self.settings.clearance_warning_mm)
+                self.clear[k] = (elbow, wrist, c, grade)
+                if in_order and grade == (False, False):  # with room at the joints and around
+                    self.done = True
+                    return
+
+    def _at_limit(self, k: int) -> bool:
+        return any(f.severity == "problem" for f in
+                   joint_limit_findings(self.cand.q_deg[k], self.arm, self.settings))
+
+
+def _searched(target: Target, reach_deg: float) -> str:
+    """What the collision-free search covered, in the target's own terms."""
+    freedom = target.hand_freedom
+    words = "" if freedom is None else freedom.describe()
+    if not words:
+        return f"the elbow swivel (up to {reach_deg:.0f} deg)"
+    return f"the elbow swivel (up to {reach_deg:.0f} deg) and the hand's freedom ({words})"
+
+
+def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, world, volumes,
+             settings: Settings, max_checks: int = _MAX_CHECKS) -> Resolved:
+    """The most natural collision-free posture: over the elbow swivel and the hand's whole
+    freedom (either way round, every side, along a handle, across the cone), every in-limit
+    candidate ordered by the naturalness cost (``posture.candidate_postures``), checked
+    until one is clear of the product.
+
+    At most ``max_checks`` collision queries are made: half on the most natural candidates,
+    half spread evenly over the rest (still in order of naturalness), so that a clear region
+    far from the natural posture (the hand turned round, the other way round) is found too;
+    once the spread finds a clear one, what is left of the budget goes to the candidates not
+    yet checked that could be preferred to it, most natural first. Of the clear ones within
+    :data:`_ROOMIER_COST` of the most natural clear one, the hand takes one with no joint at
+    its limit and room around it, if found. A search that ran out says so.
+    """
+    reach = settings.collision_search_max_deg
+    cand = candidate_postures(arm, target, sol, max_swivel_deg=reach,
+                              step_deg=settings.collision_search_step_deg)
+    natural = ((np.abs(cand.swivel_change_deg) < 1.0) & (cand.turn_deg < 1.0)
+               & ~cand.flipped & (np.abs(cand.slide_mm) < 1.0))
+    if sol.freedom_theta is not None:  # the same frame with the fingers curled otherwise
+        natural &= np.abs(cand.flex - sol.freedom_theta[FLEX]) < math.radians(1.0)
+    order = np.flatnonzero(~natural)  # candidate_postures orders them by cost
+    search = _ClearSearch(cand, world, volumes, point.part, manikin.shoulder2world(side), arm,
+                          settings)
+    search.run(order, max_checks // 2)
+    while not search.done and search.queries < max_checks:
+        unvisited = order[~search.visited[order]]
+        if search.clear:
+            # Found (in the spread): the candidates not yet checked that could still be
+            # preferred, no costlier than the margin allows, most natural first.
+            rest = search.open(unvisited[cand.cost[unvisited]
+                                         <= search.cheapest + _ROOMIER_COST])
+            if len(rest) == 0:
+                break
+            search.run(rest, max_checks)
+            continue
+        # The rest spread evenly, in order: the candidates neither checked nor known to hit.
+        rest = search.open(unvisited)
+        if len(rest) == 0:
+            break
+        pick = np.linspace(0, len(rest) - 1, min(len(rest), max_checks - search.queries))
+        search.run(rest[np.unique(pick.round().astype(int))], max_checks, in_order=False)
+    exhausted = not search.done and search.queries >= max_checks
+    first = search.best()
+    if first is not None:
+        k, elbow, wrist, c = first
+        q = cand.q_deg[k]
+        moved = float(np.max(np.abs((q - sol.q + 180.0) % 360.0 - 180.0)))
+        return Resolved(True, f"a posture clear of it exists with {_describe(cand, k)}", q,
+                        elbow, wrist, float(cand.swivel_change_deg[k]),
+                        float(cand.turn_deg[k]), moved, c, cand.hand2grasp(k),
+                        search.queries, exhausted)
+    if exhausted:
+        what = ("the live drag's search budget; the full analysis searches further"
+                if max_checks < _MAX_CHECKS else "the search's budget")
+        return Resolved(False, f"no collision-free posture among the {search.queries} "
+                               f"checked ({what}), the most natural first and then spread "
+                               f"over {_searched(target, reach)}",
+                        checked=search.queries, exhausted=True)
+    return Resolved(False, "no collision-free posture within the joint limits: "
+                           f"{_searched(target, reach)} were searched",
+                    checked=search.queries)
+
+
+def posture_key(candidate, settings: Settings) -> tuple:
+    """How good a solved posture is before the collision check: reached first, then the
+    fewest joints at or near their limits, then the RULA score (a lower key is better)."""
+    arm, sol, _ = candidate
+    limits = joint_limit_findings(sol.q, arm, settings)
+    at_limit = sum(1 for f in limits if f.severity == "problem")
+    rula = rula_score(sol.q, sol.elbow * [1.0 if arm.side == "right" else -1.0, 1, 1],
+                      sol.wrist * [1.0 if arm.side == "right" else -1.0, 1, 1], arm, 0.2,
+                      settings)
+    return (not sol.converged, round(sol.shortfall_m, 3), at_limit, len(limits),
+            rula.arm_wrist_score)
+
+
+def _better(a: HandResult, b: HandResult) -> tuple[HandResult, str]:
+    """For "either": the better hand, and why. A hand that reaches beats one that does not
+    (of two that do not, the nearer); then the fewer joints at their limits and collisions;
+    then comfort (RULA); then the fewer warnings; then the one nearer the shoulder."""
+    def key(h):
+        sol = h.solution
+        problems = sum(1 for f in h.findings
+                       if f.code in ("joint_limit", "collision") and f.severity == "problem")
+        warnings = sum(1 for f in h.findings if f.severity == "warning")
+        return (not sol.converged, round(float(sol.shortfall_m) * 1000.0), problems,
+                h.rula.arm_wrist_score, warnings, float(np.linalg.norm(sol.wrist)))
+
+    ka, kb = key(a), key(b)
+    best, other = (a, b) if ka <= kb else (b, a)
+    kbest, kother = key(best), key(other)
+    if kbest[0] != kother[0]:
+        why = (f"the {best.hand} hand reaches it; the {other.hand} is "
+               f"{kother[1]:.0f} mm short")
+    elif kbest[1] != kother[1]:
+        why = (f"neither reaches it; the {best.hand} hand comes nearer ({kbest[1]:.0f} mm "
+               f"short, against {kother[1]:.0f})")
+    elif kbest[2] != kother[2]:
+        why = (f"the {other.hand} hand has {kother[2]} joint limit or collision problem"
+               f"{'s' if kother[2] > 1 else ''} ({_top(other)})")
+    elif kbest[3] != kother[3]:
+        why = (f"the {best.hand} arm has the lower RULA score "
+               f"({kbest[3]} vs {kother[3]})")
+    elif kbest[4] != kother[4]:
+        why = f"the {best.hand} arm has fewer warnings"
+    else:
+        why = f"the {best.hand} arm reaches it closer to the shoulder"
+    return best, f"either hand: {why}"
+
+
+def _top(h: HandResult) -> str:
+    level = SEVERITIES.index(h.status)
+    return next(f.reason for f in h.findings if SEVERITIES.index(f.severity) == level)
+
+
+def candidates(p: InteractionPoint, m: ManikinPlacement, mi: int, side: str,
+                arms: dict) -> tuple[tuple, list[Target]]:
+    """The arm key and the targets tried for one hand at one point (a ValueError if the
+    grasp does not fit): the one place that says what is solved, for :func:`analyze`, the
+    live drag (:mod:`workbench.core.live`) and :func:`stage_postures` alike."""
+    prim, mode = _grasp_for(p, side)
+    size = grasps.grasp_size_m(prim, mode)
+    key = (mi, side, mode, round(size, 6))
+    if key not in arms:
+        arms[key] = Arm.from_anthropometry(m.anthropometry, side, mode, size)
+    # The grasp's freedom (either way round, from any side, along a handle...) is the
+    # engine's to choose in: one target.
+    constraint = grasps.grasp_constraint(prim, mode,
+                                         hand_breadth_m=m.anthropometry.hand_breadth_m,
+                                         hand_length_m=m.anthropometry.hand_length_m)
+    return key, [_target(m, side, constraint)]
+
+
+def solve_one(arm: Arm, targets: list[Target], settings: Settings) -> tuple:
+    """``(arm, solution, target)`` for one hand exactly as :func:`analyze` chooses it:
+    stages 1-3 for every candidate, the best by :func:`posture_key` (the first on a tie),
+    and stage 4 only for a kept candidate the closed form did not solve."""
+    batch = solve_many(arm, targets, adjust=False)
+    best = None
+    for i, target in enumerate(targets):
+        candidate = (arm, batch[i], target)
+        if best is None or posture_key(candidate, settings) < posture_key(best, settings):
+            best = candidate
+    if not best[1].converged:
+        best = (arm, solve_many(arm, [best[2]])[0], best[2])
+    return best
+
+
+def cell_result(p: InteractionPoint, m: ManikinPlacement, hands: list[HandResult], unsolved,
+                mi, pi):
+    """The cell of point ``p`` for manikin ``m`` from its judged hands (``unsolved``: why a
+    hand was not evaluated, by ``(mi, pi, side)``): for "either" the better hand and why."""
+    if not hands:
+        reason = "; ".join(v for (a, b, _), v in unsolved.items() if a == mi and b == pi)
+        stub = UnsolvedHand(reason)
+        return CellResult(p.id, m.id, (stub,), (), p.hand, f"not evaluated: {reason}")
+    if p.hand == "either" and len(hands) == 2:
+        best, why = _better(hands[0], hands[1])
+        other = hands[1] if best is hands[0] else hands[0]
+        return CellResult(p.id, m.id, (best,), (other,), best.hand, why)
+    if p.hand == "both":
+        return CellResult(p.id, m.id, tuple(hands), (), "both",
+                          "both hands, each on its own grasp")
+    return CellResult(p.id, m.id, tuple(hands), (), hands[0].hand, f"the point names the "
+                      f"{hands[0].hand} hand")
