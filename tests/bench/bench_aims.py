@@ -52,8 +52,8 @@ def _pdf_of_ninety_cells() -> float:
 
 def _reach_envelope() -> float:
     from workbench.core.arm import Arm
-    from workbench.core.posture import warm_up
     from workbench.core.envelope import reach_envelope
+    from workbench.core.posture import warm_up
 
     warm_up()
     arm = Arm.preset("50M")

@@ -7,9 +7,9 @@ import pytest
 import trimesh
 
 from workbench.core.arm import Arm
+from workbench.core.envelope import MIN_RADIUS_M, icosphere, reach_envelope
 from workbench.core.posture import solve_many
 from workbench.core.transforms import MIRROR_X
-from workbench.render.envelope import MIN_RADIUS_M, icosphere, reach_envelope
 
 
 def _winding_number(vertices, faces, point) -> float:
