@@ -193,6 +193,15 @@ def test_registry_names_a_backend_for_every_suffix():
     assert all(s.startswith(".") and s == s.lower() for s in SUPPORTED_SUFFIXES)
 
 
+def test_every_suffix_has_a_format_name_and_a_loader():
+    """One table says, per suffix, what the format is called and who reads it: the names the
+    load report gives and the suffixes load_mesh accepts cannot part."""
+    assert list(SUPPORTED_SUFFIXES) == list(meshes.MESH_FORMATS)
+    for suffix, fmt in meshes.MESH_FORMATS.items():
+        assert fmt.name and SUPPORTED_SUFFIXES[suffix] == fmt.backend, suffix
+        assert fmt.backend in meshes._LOADERS, suffix
+
+
 def test_ascii_stl_is_millimetres_by_default():
     loaded = load_mesh(KNOB_STL)
     assert loaded.units == "mm"
@@ -398,6 +407,29 @@ def test_placement_is_applied_after_units():
     ]:
         with pytest.raises(MeshError, match=rf"heathkit_knob_medium_concentric\.stl.*{why}"):
             load_mesh(KNOB_STL, placement=bad)
+
+
+def test_the_loader_refuses_a_placement_exactly_when_the_layout_does():
+    """One rule for a rigid placement (core.transforms.check_transform): a placement the
+    layout's MeshRef takes, the loader takes, and the other way round."""
+    from workbench.core.scene import MeshRef
+
+    tilted = np.eye(4)
+    tilted[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 5e-7], [0.0, -5e-7, 1.0]]  # within 1e-6
+    near_row = np.eye(4)
+    near_row[3, 0] = 1e-12  # not a rigid transform's last row, however small
+    sheared = np.eye(4)
+    sheared[0, 1] = 1e-4
+    for placement, rigid in [(tilted, True), (near_row, False), (sheared, False),
+                             (np.diag([1.0, -1, 1, 1]), False)]:
+        if rigid:
+            MeshRef("knob.stl", placement=placement)
+            assert load_mesh(KNOB_STL, placement=placement).parts
+            continue
+        with pytest.raises(ValueError, match=r"^placement: "):
+            MeshRef("knob.stl", placement=placement)
+        with pytest.raises(MeshError, match=r"concentric\.stl: placement: "):
+            load_mesh(KNOB_STL, placement=placement)
 
 
 # --------------------------------------------------------------------------------------

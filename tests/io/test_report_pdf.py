@@ -25,7 +25,7 @@ from results_fixture import (
     make_unsolved,
 )
 
-from workbench.core.checks import rula_action
+from workbench.core.checks import DEFAULT_SETTINGS, rula_action, setting_meaning
 from workbench.io import report_pdf
 from workbench.io.report_pdf import STATUS_RGB, STATUS_WORDS, write_report_pdf
 
@@ -115,6 +115,18 @@ def test_text_has_the_layout_points_manikins_and_words(report, results):
     for source in ("Norkin", "ANSUR II", "McAtamney", "Corlett", "Buchholz", "Kondo",
                    "Soechting"):
         assert source in text
+
+
+def test_every_setting_of_the_analysis_is_explained(results, tmp_path):
+    """The method page gives each threshold the analysis writes its meaning: a setting added
+    to core.checks.Settings cannot show up with an empty cell."""
+    doc = copy.deepcopy(results)
+    doc["settings"] = DEFAULT_SETTINGS.to_dict()
+    write_report_pdf(doc, tmp_path / "report.pdf")
+    text = _flat(_text(tmp_path / "report.pdf"))
+    for name in doc["settings"]:
+        meaning = setting_meaning(name)
+        assert meaning and _flat(meaning) in text, name
 
 
 def test_pages_render_and_are_as_expected(report, results, tmp_path):

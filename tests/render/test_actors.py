@@ -9,6 +9,7 @@ from helpers import is_arm_blue, near
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkFiltersCore import vtkFeatureEdges, vtkTriangleFilter
 
+from workbench.core import grasps
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
 from workbench.render import actors, colours
 from workbench.render.snapshot import OffscreenRenderer
@@ -153,6 +154,20 @@ def test_arm_actors_segments_span_the_joints():
     assert "grasp_triad" not in actors.arm_actors(e, w, g, s, triad_length_m=0)
     with pytest.raises(ValueError, match="side"):
         actors.arm_actors(e, w, g, s, side="middle")
+
+
+def test_every_grasp_mode_draws_its_own_hand():
+    """Each grasp mode the core knows shapes the drawn hand (the core's FINGER_FLEXION_DEG),
+    none falls back to the relaxed hand drawn without a mode."""
+    assert set(grasps.FINGER_FLEXION_DEG) == set(grasps.GRASP_MODES)
+    s, e, w, g = _arm()
+
+    def hand(mode):
+        return _bounds(actors.arm_actors(e, w, g, s, grasp_mode=mode)["hand"])
+
+    relaxed = hand(None)
+    for mode in grasps.GRASP_MODES:
+        assert not np.allclose(hand(mode), relaxed, rtol=0.0, atol=1e-4), mode
 
 
 def test_arm_renders_where_it_is():

@@ -3,6 +3,8 @@ settings, CSV, PDF and screenshots."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from gui_helpers import BOTTLE_CAP, OPERATION_PANEL, image_array, settle
@@ -207,3 +209,48 @@ def test_a_mesh_that_fails_off_the_gui_thread_is_not_read_again_on_it(
     assert sorted(tried) == sorted(files), "each file tried once, in the worker"
     assert window.viewport.errors
     assert all("SIGSEGV" in text for text in window.viewport.errors.values())
+
+
+
+class _Drag:
+    """What the window's drag-enter and drop handlers read of an event: the dragged files,
+    and whether the handler took them."""
+
+    def __init__(self, paths):
+        from PySide6.QtCore import QMimeData, QUrl
+
+        self._mime = QMimeData()
+        self._mime.setUrls([QUrl.fromLocalFile(str(p)) for p in paths])
+        self.accepted = None
+
+    def mimeData(self):
+        return self._mime
+
+    def acceptProposedAction(self):
+        self.accepted = True
+
+    def ignore(self):
+        self.accepted = False
+
+
+def test_every_format_the_loader_reads_can_be_imported(make_window, monkeypatch, tmp_path):
+    """The import dialog offers, and a drop imports, each suffix io.meshes reads (.x3dv too)."""
+    from workbench.io.meshes import SUPPORTED_SUFFIXES
+
+    window = make_window()
+    filters = []
+    monkeypatch.setattr(QFileDialog, "getOpenFileNames",
+                        lambda *a, **k: (filters.append(a[-1]), ([], ""))[1])
+    window.import_mesh_dialog()
+    meshes_filter = filters[0].split(";;")[0]
+    assert set(re.findall(r"\*(\.\w+)", meshes_filter)) == set(SUPPORTED_SUFFIXES)
+    imported = []
+    monkeypatch.setattr(window, "import_meshes", imported.extend)
+    for suffix in SUPPORTED_SUFFIXES:
+        dropped = [tmp_path / f"part{suffix.upper()}"]
+        enter = _Drag(dropped)
+        window.dragEnterEvent(enter)
+        assert enter.accepted, suffix
+        window.dropEvent(_Drag(dropped))
+    assert [p.rsplit(".", 1)[1].lower() for p in imported] == \
+        [s[1:] for s in SUPPORTED_SUFFIXES]

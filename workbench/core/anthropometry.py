@@ -17,13 +17,14 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
 
 import numpy as np
+
+from workbench.core.transforms import is_number
 
 __all__ = [
     "POSTURES",
@@ -209,7 +210,7 @@ class Anthropometry:
 
 def _as_metres(field: str, value: Any) -> float:
     """Coerce a real number (not a bool, not a string) to a finite float, or raise."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_number(value):
         raise ValueError(f"{field} must be a number of metres, got {value!r}")
     value = float(value)
     if not math.isfinite(value):

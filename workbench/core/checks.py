@@ -11,7 +11,7 @@ Angles in radians inside, degrees in reasons and figures.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
@@ -27,6 +27,7 @@ __all__ = [
     "reach_finding",
     "rula_finding",
     "rula_score",
+    "setting_meaning",
     "upper_arm_finding",
     "worst",
 ]
@@ -68,44 +69,81 @@ def rula_action(score: int) -> str:
     return RULA_ACTION.get(int(score), "investigate and change now")
 
 
+def _setting(default, meaning: str):
+    """A :class:`Settings` field and what it means to a report's reader: the one place that
+    says so, so that every setting the analysis has is explained where its value is shown
+    (:func:`setting_meaning`)."""
+    return field(default=default, metadata={"meaning": meaning})
+
+
 @dataclass(frozen=True)
 class Settings:
     """Thresholds of the analysis (docs/sources.md, Analysis thresholds)."""
 
     #: A reached target beyond this fraction of the arm's reach is "near the edge of reach".
-    reach_margin_fraction: float = 0.10
+    reach_margin_fraction: float = _setting(
+        0.10, "a target reached beyond 1 - this fraction of the arm's reach is a warning (the "
+              "edge of reach)")
     #: A joint within this fraction of its range from a limit is "near its limit", and within
     #: this fraction "at its limit" (an extreme position, ISO 11226's "not acceptable"; joint
     #: ranges are measured to a few degrees).
-    near_limit_fraction: float = 0.10
-    at_limit_fraction: float = 0.02
+    near_limit_fraction: float = _setting(
+        0.10, "a joint within this fraction of its range from a limit is a warning (the pale "
+              "ends of the joint charts)")
+    at_limit_fraction: float = _setting(
+        0.02, "a joint within this fraction of its range from a limit is at its limit, a "
+              "problem (an extreme position)")
     #: ISO 11226 (2000) 4.3.2: an upper arm raised more than 60 deg is not acceptable for a
     #: held posture (a warning: brief, occasional operation only); raised above the
     #: shoulder (beyond 90 deg), a problem (docs/sources.md, Analysis thresholds).
-    upper_arm_warning_elevation_deg: float = 60.0
-    upper_arm_problem_elevation_deg: float = 90.0
+    upper_arm_warning_elevation_deg: float = _setting(
+        60.0, "an upper arm raised more than this is a warning (ISO 11226: brief, occasional "
+              "operation only)")
+    upper_arm_problem_elevation_deg: float = _setting(
+        90.0, "an upper arm raised more than this (above the shoulder) is a problem")
     #: A clearance below this (and above zero) between an arm segment and a part: warning.
-    clearance_warning_mm: float = 10.0
+    clearance_warning_mm: float = _setting(
+        10.0, "an arm segment closer than this to a part is a warning")
     #: RULA arm-and-wrist scores from which a warning, and a problem, are raised (see
     #: docs/sources.md, Analysis: RULA's action levels are for the grand score).
-    rula_warning_score: int = 5
-    rula_problem_score: int = 7
+    rula_warning_score: int = _setting(
+        5, "a RULA arm-and-wrist score from this on is a warning")
+    rula_problem_score: int = _setting(
+        7, "a RULA arm-and-wrist score from this on is a problem")
     #: RULA: the upper arm counts as abducted beyond this angle out of the sagittal plane.
-    rula_abduction_deg: float = 20.0
+    rula_abduction_deg: float = _setting(
+        20.0, "RULA: the upper arm counts as abducted beyond this angle")
     #: RULA: the wrist is "neutral" within this flexion/extension.
-    rula_wrist_neutral_deg: float = 5.0
+    rula_wrist_neutral_deg: float = _setting(
+        5.0, "RULA: the wrist is neutral within this flexion / extension")
     #: RULA: the wrist is "bent from the midline" beyond this radial/ulnar deviation.
-    rula_wrist_deviation_deg: float = 10.0
+    rula_wrist_deviation_deg: float = _setting(
+        10.0, "RULA: the wrist is bent from the midline beyond this radial / ulnar deviation")
     #: RULA: "mid-range" wrist twist is within this fraction of the pronation/supination range.
-    rula_twist_midrange_fraction: float = 0.5
+    rula_twist_midrange_fraction: float = _setting(
+        0.5, "RULA: the wrist twist is mid-range within this fraction of the pronation / "
+             "supination range")
     #: RULA: the hand works "out to the side" beyond this lateral offset from the shoulder.
-    rula_out_to_side_m: float = 0.15
+    rula_out_to_side_m: float = _setting(
+        0.15, "RULA: the hand works out to the side beyond this lateral offset from the "
+              "shoulder (metres)")
     #: Swivel step (deg) and the widest swivel change searched for a collision-free posture.
-    collision_search_step_deg: float = 5.0
-    collision_search_max_deg: float = 120.0
+    collision_search_step_deg: float = _setting(
+        5.0, "the swivel step of the search for a collision-free posture")
+    collision_search_max_deg: float = _setting(
+        120.0, "the widest swivel change searched for a collision-free posture")
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+_MEANINGS = {f.name: f.metadata["meaning"] for f in fields(Settings)}
+
+
+def setting_meaning(name: str) -> str:
+    """What the :class:`Settings` field ``name`` means, in a sentence for a report's reader;
+    "" for a name that is no setting (a document from another version may carry one)."""
+    return _MEANINGS.get(name, "")
 
 
 DEFAULT_SETTINGS = Settings()

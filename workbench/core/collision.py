@@ -22,6 +22,7 @@ import fcl
 import numpy as np
 
 from workbench.core.grasps import MIDDLE_MCP_HL, PALM_THICKNESS_HB
+from workbench.core.transforms import check_transform
 
 __all__ = ["ArmVolumes", "Clearance", "CollisionWorld", "SegmentHit"]
 
@@ -128,25 +129,6 @@ def _bvh(vertices, faces):
     return fcl.CollisionObject(model, fcl.Transform()), v
 
 
-def _check_rigid4(transform) -> np.ndarray:
-    """A finite 4x4 rigid transform (proper rotation within 1e-6, last row 0 0 0 1)."""
-    try:
-        t = np.array(transform, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError("transform: expected a 4x4 rigid transform of numbers") from None
-    if t.shape != (4, 4):
-        raise ValueError(f"transform: expected a 4x4 rigid transform, got shape {t.shape}")
-    if not np.all(np.isfinite(t)):
-        raise ValueError("transform: must be finite")
-    if not np.array_equal(t[3], [0.0, 0.0, 0.0, 1.0]):
-        raise ValueError(f"transform: last row must be (0, 0, 0, 1), got {t[3].tolist()}")
-    rot = t[:3, :3]
-    if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6) or np.linalg.det(rot) < 0.0:
-        raise ValueError("transform: rotation part must be a proper rotation (no scale, "
-                         "shear or mirror)")
-    return t
-
-
 class CollisionWorld:
     """The product's parts as fcl BVH meshes, and the arm's clearance to them.
 
@@ -215,7 +197,7 @@ class CollisionWorld:
         """
         if part_id not in self._objects:
             raise KeyError(f"no part with id {part_id!r} in the collision world")
-        t = _check_rigid4(transform)
+        t = check_transform(transform, "transform")
         rot, shift = t[:3, :3], t[:3, 3]
         self._objects[part_id].setTransform(fcl.Transform(rot, shift))
         lo, hi = self._boxes[part_id]

@@ -33,10 +33,11 @@ import numpy as np
 
 from workbench.core.freedom import FULL_TURN, Freedom
 from workbench.core.primitives import Box, Cylinder, Primitive, PushPoint, Rod, Sphere
-from workbench.core.transforms import check_finite, check_rotation, check_unit_vector
+from workbench.core.transforms import check_finite, check_rotation, check_unit_vector, is_number
 
 __all__ = [
     "COMPATIBLE_MODES",
+    "FINGER_FLEXION_DEG",
     "GRASP_FREEDOM",
     "GRASP_MODES",
     "GraspConstraint",
@@ -47,17 +48,6 @@ __all__ = [
     "hand2grasp",
     "suggested_mode",
 ]
-
-#: The grasp modes, after the paper's examples (cylindrical, spherical and hook grips, and
-#: pad-to-pad prehension) plus the lateral (key) pinch and a fingertip push for buttons.
-GRASP_MODES: tuple[str, ...] = (
-    "cylindrical",
-    "pad_to_pad",
-    "spherical",
-    "hook",
-    "lateral_pinch",
-    "fingertip_push",
-)
 
 #: Which modes make sense for each primitive kind, the default first.
 COMPATIBLE_MODES: dict[str, tuple[str, ...]] = {
@@ -123,6 +113,25 @@ PUSH_FLEXION_DEG = (30.0, 30.0, 10.0)
 KEY_PINCH_FLEXION_DEG = (45.0, 60.0, 30.0)
 #: Hook: MCP straight, PIP at a right angle: the bar lies in the crook at the middle phalanges.
 HOOK_FLEXION_DEG = (0.0, 90.0)
+
+#: The hand's shape in each grasp mode, flexion at (MCP, PIP, DIP) in degrees, as the hand is
+#: drawn: the postures above where the grasp offset comes from a finger chain (the hook's DIP,
+#: which its offset does not use, sketched); for the power grips, whose offsets come from the
+#: grip axis, sketches that are only drawn (ENGINEERING ESTIMATES, not used by the model). Its
+#: keys are the grasp modes, so that each has a shape.
+FINGER_FLEXION_DEG: dict[str, tuple[float, float, float]] = {
+    "cylindrical": (40.0, 85.0, 45.0),
+    "pad_to_pad": PINCH_FLEXION_DEG,
+    "spherical": (30.0, 45.0, 25.0),
+    "hook": (*HOOK_FLEXION_DEG, 20.0),
+    "lateral_pinch": KEY_PINCH_FLEXION_DEG,
+    "fingertip_push": PUSH_FLEXION_DEG,
+}
+
+#: The grasp modes, after the paper's examples (cylindrical, spherical and hook grips, and
+#: pad-to-pad prehension) plus the lateral (key) pinch and a fingertip push for buttons: the
+#: keys of :data:`FINGER_FLEXION_DEG`, in its order.
+GRASP_MODES: tuple[str, ...] = tuple(FINGER_FLEXION_DEG)
 
 _HAND_LENGTH_RANGE_M = (0.08, 0.30)
 _HAND_BREADTH_RANGE_M = (0.04, 0.15)
@@ -437,7 +446,7 @@ def grasp_constraint(primitive: Primitive, mode: str | None = None, *,
 # The hand-to-grasp transforms
 # ---------------------------------------------------------------------------------------
 def _check_length(value, name: str, lo: float, hi: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+    if not is_number(value):
         raise ValueError(f"{name}: must be a number in metres, got {value!r}")
     x = float(value)
     if not np.isfinite(x):
@@ -449,7 +458,7 @@ def _check_length(value, name: str, lo: float, hi: float) -> float:
 
 
 def _check_size(value) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+    if not is_number(value):
         raise ValueError(f"primitive_size_m: must be a number in metres, got {value!r}")
     x = float(value)
     if not np.isfinite(x):

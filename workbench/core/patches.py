@@ -17,6 +17,8 @@ from collections import deque
 
 import numpy as np
 
+from workbench.core.transforms import is_number
+
 __all__ = [
     "CONTROL_MAX_DIAGONAL_M",
     "DEFAULT_MAX_BEND_DEG",
@@ -80,7 +82,7 @@ def _check_face(seed_face, n_faces: int) -> int:
 
 
 def _check_positive(value, name: str, upper: float | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+    if not is_number(value):
         raise ValueError(f"{name}: expected a number, got {value!r}")
     x = float(value)
     if not np.isfinite(x) or x <= 0.0 or (upper is not None and x > upper):

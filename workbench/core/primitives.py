@@ -29,6 +29,8 @@ from typing import Any, ClassVar
 import numpy as np
 from scipy.optimize import least_squares
 
+from workbench.core.transforms import check_rotation, check_transform, is_number
+
 __all__ = [
     "PRIMITIVE_KINDS",
     "ROD_MAX_RADIUS_M",
@@ -63,17 +65,10 @@ BOX_GRIP_MIN_LENGTH_M = 0.07
 PLANE_FLATNESS = 0.01
 PLANE_NORMAL_AGREEMENT_DEG = 10.0
 
-_ROTATION_TOL = 1e-6
-
 
 # ---------------------------------------------------------------------------------------
 # Validation at the boundary
 # ---------------------------------------------------------------------------------------
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
-        value, bool | np.bool_)
-
-
 def _vector(value: Any, name: str, size: int = 3) -> np.ndarray:
     """A read-only float vector of ``size`` finite numbers; the error names the bad element."""
     if isinstance(value, str | bytes | Mapping):
@@ -85,7 +80,7 @@ def _vector(value: Any, name: str, size: int = 3) -> np.ndarray:
     if items.shape != (size,):
         raise ValueError(f"{name}: expected {size} numbers, got {value!r}")
     for i, item in enumerate(items):
-        if not _is_number(item):
+        if not is_number(item):
             raise ValueError(f"{name}[{i}]: must be a number, got {item!r}")
         if not np.isfinite(float(item)):
             raise ValueError(f"{name}[{i}]: must be finite, got {item!r}")
@@ -109,7 +104,7 @@ def _unit(value: Any, name: str) -> np.ndarray:
 
 
 def _positive(value: Any, name: str) -> float:
-    if not _is_number(value):
+    if not is_number(value):
         raise ValueError(f"{name}: must be a number, got {value!r}")
     x = float(value)
     if not np.isfinite(x):
@@ -126,11 +121,8 @@ def _rotation(value: Any, name: str) -> np.ndarray:
         rows = None
     if rows is None or len(rows) != 3 or any(len(r) != 3 for r in rows):
         raise ValueError(f"{name}: expected a 3x3 rotation matrix, got {value!r}")
-    rot = np.array([_vector(r, f"{name}[{i}]") for i, r in enumerate(rows)])
-    if not np.allclose(rot @ rot.T, np.eye(3), atol=_ROTATION_TOL):
-        raise ValueError(f"{name}: must be orthonormal (a rotation matrix)")
-    if np.linalg.det(rot) < 0.0:
-        raise ValueError(f"{name}: must be a proper rotation (determinant +1), got a reflection")
+    rot = check_rotation(np.array([_vector(r, f"{name}[{i}]") for i, r in enumerate(rows)]),
+                         name)
     # Re-orthonormalise within the tolerance so that repeated transforms do not drift (but
     # leave an orthonormal matrix bit-identical, so that files round-trip exactly).
     if not np.allclose(rot @ rot.T, np.eye(3), rtol=0.0, atol=1e-14):
@@ -141,20 +133,9 @@ def _rotation(value: Any, name: str) -> np.ndarray:
 
 
 def _rigid(transform: Any, name: str = "transform") -> tuple[np.ndarray, np.ndarray]:
-    try:
-        t = np.asarray(transform, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a 4x4 rigid transform, got {transform!r}") from None
-    if t.shape != (4, 4):
-        raise ValueError(f"{name}: expected shape (4, 4), got {t.shape}")
-    if not np.all(np.isfinite(t)):
-        raise ValueError(f"{name}: must be finite")
-    if not np.allclose(t[3], [0.0, 0.0, 0.0, 1.0]):
-        raise ValueError(f"{name}: last row must be (0, 0, 0, 1)")
-    rot = t[:3, :3]
-    if not np.allclose(rot @ rot.T, np.eye(3), atol=_ROTATION_TOL) or np.linalg.det(rot) < 0:
-        raise ValueError(f"{name}: rotation part must be a proper rotation (no scale, no mirror)")
-    return rot, t[:3, 3]
+    """The rotation and the translation of a rigid ``transform`` (``check_transform``)."""
+    t = check_transform(transform, name)
+    return t[:3, :3], t[:3, 3]
 
 
 def _points(value: Any, name: str, minimum: int) -> np.ndarray:
@@ -902,7 +883,7 @@ def fit_primitive(vertices, faces, face_ids=None, kind: str | None = None, *,
     if kind is not None and kind not in _CLASSES:
         raise ValueError(f"kind: must be one of {', '.join(PRIMITIVE_KINDS)} or None, "
                          f"got {kind!r}")
-    if not _is_number(n_samples) or int(n_samples) < 50:
+    if not is_number(n_samples) or int(n_samples) < 50:
         raise ValueError(f"n_samples: must be an integer >= 50, got {n_samples!r}")
     pts, nrm = _sample_patch(vertices, faces, face_ids, int(n_samples), seed)
 

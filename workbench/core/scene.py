@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -35,6 +34,7 @@ from psygnal import Signal, SignalGroup
 from workbench.core import anthropometry as anthro
 from workbench.core.grasps import COMPATIBLE_MODES, GRASP_MODES
 from workbench.core.primitives import Box, Cylinder, Primitive, PushPoint, Rod, Sphere
+from workbench.core.transforms import check_transform, is_number
 
 __all__ = [
     "HANDS",
@@ -75,7 +75,6 @@ PLACEMENT_ATOL = 1e-12
 
 _PRIMITIVE_TYPES = (Cylinder, Rod, Sphere, Box, PushPoint)
 _SHA256 = re.compile(r"^[0-9a-f]{64}$")
-_ROTATION_TOL = 1e-6
 
 
 # ---------------------------------------------------------------------------------------
@@ -105,12 +104,8 @@ def _check_choice(value: Any, name: str, choices: Sequence[str]) -> str:
     return value
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
-
-
 def _check_float(value: Any, name: str) -> float:
-    if not _is_number(value):
+    if not is_number(value):
         raise ValueError(f"{name}: must be a number, got {value!r}")
     x = float(value)
     if not math.isfinite(x):
@@ -135,7 +130,7 @@ def _check_vector(value: Any, name: str) -> np.ndarray:
         raise ValueError(f"{name}: expected 3 numbers, got {len(items)}")
     out = np.empty(3)
     for i, item in enumerate(items):
-        if not _is_number(item):
+        if not is_number(item):
             raise ValueError(f"{name}[{i}]: must be a number, got {item!r}")
         out[i] = float(item)
         if not math.isfinite(out[i]):
@@ -155,26 +150,9 @@ def _check_direction(value: Any, name: str) -> np.ndarray:
 
 
 def _check_rigid(value: Any, name: str) -> np.ndarray:
-    """A read-only 4x4 rigid transform: proper rotation (no scale, no mirror), last row 0001.
-
-    Scale belongs to the mesh's ``units`` and a mirror would turn its faces inside out.
-    """
-    try:
-        t = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a 4x4 rigid transform of numbers") from None
-    if t.shape != (4, 4):
-        raise ValueError(f"{name}: expected a 4x4 rigid transform, got shape {t.shape}")
-    if not np.all(np.isfinite(t)):
-        raise ValueError(f"{name}: must be finite")
-    if not np.array_equal(t[3], [0.0, 0.0, 0.0, 1.0]):
-        raise ValueError(f"{name}: last row must be (0, 0, 0, 1), got {t[3].tolist()}")
-    rot = t[:3, :3]
-    if not np.allclose(rot @ rot.T, np.eye(3), atol=_ROTATION_TOL):
-        raise ValueError(f"{name}: rotation part must be orthonormal (no scale or shear)")
-    if np.linalg.det(rot) < 0.0:
-        raise ValueError(f"{name}: rotation part must not mirror (determinant -1)")
-    return _frozen(t + 0.0)
+    """A read-only 4x4 rigid transform (:func:`~workbench.core.transforms.check_transform`),
+    with -0.0 written as 0.0 so that files never show "-0"."""
+    return _frozen(check_transform(value, name) + 0.0)
 
 
 def _check_primitive(value: Any, name: str = "primitive") -> Primitive:

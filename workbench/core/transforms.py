@@ -6,15 +6,20 @@ pytransform3d does. Every function accepts a single item or a stack ``(..., 3, 3
 
 from __future__ import annotations
 
+import numbers
+from decimal import Decimal
+
 import numpy as np
 
 __all__ = [
     "MIRROR_X",
+    "ROTATION_TOL",
     "check_finite",
     "check_rotation",
     "check_transform",
     "check_unit_vector",
     "frame_from_two_vectors",
+    "is_number",
     "rot_x",
     "rot_y",
     "rot_z",
@@ -26,6 +31,20 @@ __all__ = [
 
 #: Reflection of the x-axis: maps a right-arm posture onto the left arm (docs/kinematics.md).
 MIRROR_X = np.diag([-1.0, 1.0, 1.0])
+
+
+#: How far a rotation matrix ``R`` may be from orthonormal, for every check of a rotation or
+#: a rigid transform: ``np.allclose(R @ R.T, I, atol=ROTATION_TOL)`` (numpy's relative 1e-5
+#: adds to it on the diagonal). A rotation written to seven significant digits (a file, a
+#: CAD export) passes; a scale of 1.0001 or a shear of 1e-4 does not.
+ROTATION_TOL = 1e-6
+
+
+def is_number(value) -> bool:
+    """Whether ``value`` is a real number: an int, a float, a numpy scalar or a Decimal (the
+    layout reader's exact numbers), but not a bool, which Python counts as 1 and a person
+    never means as a size. Finiteness is the caller's to check: its message says which."""
+    return isinstance(value, numbers.Real | Decimal) and not isinstance(value, bool | np.bool_)
 
 
 def check_finite(value, name: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
@@ -53,20 +72,51 @@ def check_unit_vector(value, name: str) -> np.ndarray:
     return unit / float(np.linalg.norm(unit))
 
 
-def check_rotation(value, name: str, tol: float = 1e-6) -> np.ndarray:
-    """A proper 3x3 rotation matrix (orthonormal, determinant +1)."""
+def _is_orthonormal(rot: np.ndarray, tol: float) -> bool:
+    return bool(np.allclose(rot @ rot.T, np.eye(3), atol=tol))
+
+
+def _mirrors(rot: np.ndarray) -> bool:
+    """An orthonormal matrix of determinant -1: a reflection, which turns faces inside out."""
+    return bool(np.linalg.det(rot) < 0.0)
+
+
+def check_rotation(value, name: str, tol: float = ROTATION_TOL) -> np.ndarray:
+    """A proper 3x3 rotation matrix: finite, orthonormal within ``tol``, determinant +1."""
     rot = check_finite(value, name, (3, 3))
-    if not np.allclose(rot @ rot.T, np.eye(3), atol=tol) or np.linalg.det(rot) < 0:
-        raise ValueError(f"{name}: must be a rotation matrix (orthonormal, det +1)")
+    if not _is_orthonormal(rot, tol):
+        raise ValueError(f"{name}: must be orthonormal (a rotation matrix)")
+    if _mirrors(rot):
+        raise ValueError(f"{name}: must be a proper rotation (determinant +1), got a reflection")
     return rot
 
 
-def check_transform(value, name: str) -> np.ndarray:
-    """A 4x4 rigid transform with a proper rotation and last row (0, 0, 0, 1)."""
-    t = check_finite(value, name, (4, 4))
-    check_rotation(t[:3, :3], f"{name} rotation")
-    if not np.allclose(t[3], [0.0, 0.0, 0.0, 1.0]):
-        raise ValueError(f"{name}: last row must be (0, 0, 0, 1)")
+def check_transform(value, name: str, tol: float = ROTATION_TOL) -> np.ndarray:
+    """A 4x4 rigid transform, as a new float array: finite, last row exactly (0, 0, 0, 1), its
+    rotation part a proper rotation (orthonormal within ``tol``, determinant +1).
+
+    Rigid, because scale belongs to a mesh's ``units`` and a mirror would turn its faces inside
+    out. The last row is compared exactly: every transform the workbench builds has it so
+    (:func:`transform`, products of such, the transposed inverses of ``scene`` and
+    ``io.geometry``), and a row that is only close says the matrix is not one of them.
+    """
+    try:
+        t = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a 4x4 rigid transform of numbers") from None
+    if t.shape != (4, 4):
+        raise ValueError(f"{name}: expected a 4x4 rigid transform, got shape {t.shape}")
+    if not np.all(np.isfinite(t)):
+        raise ValueError(f"{name}: must be finite")
+    if not np.array_equal(t[3], [0.0, 0.0, 0.0, 1.0]):
+        raise ValueError(f"{name}: last row must be (0, 0, 0, 1), got {t[3].tolist()}")
+    rot = t[:3, :3]
+    if not _is_orthonormal(rot, tol):
+        raise ValueError(f"{name}: rotation part must be a proper rotation, orthonormal (a "
+                         "rigid transform neither scales nor shears)")
+    if _mirrors(rot):
+        raise ValueError(f"{name}: rotation part must be a proper rotation, not a mirror "
+                         "(determinant -1)")
     return t
 
 

@@ -98,6 +98,7 @@ from workbench.core.scene import (
     Part,
     Task,
 )
+from workbench.core.transforms import is_number
 from workbench.io.atomic import write_atomic
 from workbench.io.layout_schema import (
     COUNT_LIMITS,
@@ -931,12 +932,8 @@ def _readable_angles(rot: np.ndarray) -> list[float]:
     return [float(a) + 0.0 for a in raw]
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float | Decimal) and not isinstance(value, bool)
-
-
 def _is_vector3(value: Any) -> bool:
-    return isinstance(value, list) and len(value) == 3 and all(_is_number(x) for x in value)
+    return isinstance(value, list) and len(value) == 3 and all(is_number(x) for x in value)
 
 
 def _direction(value: list) -> list[float]:
@@ -1132,7 +1129,7 @@ class _Reader:
             if kind == "turn" and "distance_mm" in task:
                 self.report.add((*tpath, "distance_mm"), "a turn has an angle, not a distance")
             angle = task.get("angle_deg")
-            if _is_number(angle) and _num(angle) == 0.0:
+            if is_number(angle) and _num(angle) == 0.0:
                 self.report.add((*tpath, "angle_deg"), "must be non-zero")
             self.nonzero((*tpath, "direction"), task.get("direction"))
 

@@ -1,7 +1,7 @@
 """Mesh files in, clean named triangle meshes in metres out.
 
 One loader per backend turns a file into plain arrays in the file's own units; a registry
-keyed by suffix (:data:`SUPPORTED_SUFFIXES`) picks it, as trimesh's ``exchange/load.py``
+keyed by suffix (:data:`MESH_FORMATS`) picks it, as trimesh's ``exchange/load.py``
 merges its per-format tables. Everything after that is shared: the unit decision, the
 conversion to metres, the checks for non-finite coordinates, the cleaning (each step
 counted in :attr:`LoadedMesh.report`), the split into parts and the placement.
@@ -47,6 +47,7 @@ from types import ModuleType
 
 import numpy as np
 
+from workbench.core.transforms import check_transform
 from workbench.io import _loader_runner, _pymeshlab_runner
 from workbench.io import _mesh_clean as clean
 from workbench.io import _mesh_sniff as sniff
@@ -58,10 +59,12 @@ __all__ = [
     "LOAD_TIMEOUT_S",
     "MAX_3MF_XML_MB",
     "MAX_FILE_MB",
+    "MESH_FORMATS",
     "SUPPORTED_SUFFIXES",
     "UNITS_TO_M",
     "LoadedMesh",
     "MeshError",
+    "MeshFormat",
     "MeshPart",
     "canonical_units",
     "decimate",
@@ -119,33 +122,41 @@ _UNIT_ALIASES = {
     "in": "in", "inch": "in", "inches": "in",
 }  # fmt: skip
 
-#: Suffix -> backend that reads it. The suffixes are what load_mesh accepts.
-SUPPORTED_SUFFIXES: dict[str, str] = {
-    ".stl": "trimesh",
-    ".obj": "trimesh",
-    ".ply": "trimesh",
-    ".off": "trimesh",
-    ".glb": "trimesh",
-    ".gltf": "trimesh",
-    ".3mf": "trimesh",
-    ".step": "cascadio",
-    ".stp": "cascadio",
-    ".iges": "cascadio",
-    ".igs": "cascadio",
-    ".3ds": "pymeshlab",
-    ".dae": "pymeshlab",
-    ".wrl": "pymeshlab",
-    ".x3d": "pymeshlab",
-    ".x3dv": "pymeshlab",
-    ".ctm": "pymeshlab",
+@dataclass(frozen=True)
+class MeshFormat:
+    """A file format :func:`load_mesh` reads: its name, for people (the load report, the
+    errors), and the backend that reads it (a key of ``_LOADERS``)."""
+
+    name: str
+    backend: str
+
+
+#: Suffix -> the format it names and the backend that reads it: the one table of what
+#: load_mesh accepts. Everything else that lists mesh suffixes (the window's file filter and
+#: drop handler) derives from it, so that a suffix added here is offered everywhere.
+MESH_FORMATS: dict[str, MeshFormat] = {
+    ".stl": MeshFormat("STL", "trimesh"),
+    ".obj": MeshFormat("Wavefront OBJ", "trimesh"),
+    ".ply": MeshFormat("PLY", "trimesh"),
+    ".off": MeshFormat("OFF", "trimesh"),
+    ".glb": MeshFormat("glTF binary", "trimesh"),
+    ".gltf": MeshFormat("glTF", "trimesh"),
+    ".3mf": MeshFormat("3MF", "trimesh"),
+    ".step": MeshFormat("STEP", "cascadio"),
+    ".stp": MeshFormat("STEP", "cascadio"),
+    ".iges": MeshFormat("IGES", "cascadio"),
+    ".igs": MeshFormat("IGES", "cascadio"),
+    ".3ds": MeshFormat("3DS", "pymeshlab"),
+    ".dae": MeshFormat("COLLADA", "pymeshlab"),
+    ".wrl": MeshFormat("VRML", "pymeshlab"),
+    ".x3d": MeshFormat("X3D", "pymeshlab"),
+    ".x3dv": MeshFormat("X3D (classic VRML encoding)", "pymeshlab"),
+    ".ctm": MeshFormat("OpenCTM", "pymeshlab"),
 }
 
-_FORMAT_NAMES = {
-    ".stl": "STL", ".obj": "Wavefront OBJ", ".ply": "PLY", ".off": "OFF", ".glb": "glTF binary",
-    ".gltf": "glTF", ".3mf": "3MF", ".step": "STEP", ".stp": "STEP", ".iges": "IGES",
-    ".igs": "IGES", ".3ds": "3DS", ".dae": "COLLADA", ".wrl": "VRML", ".x3d": "X3D",
-    ".x3dv": "X3D (classic VRML encoding)", ".ctm": "OpenCTM",
-}  # fmt: skip
+#: Suffix -> backend that reads it (from :data:`MESH_FORMATS`). The suffixes are what
+#: load_mesh accepts.
+SUPPORTED_SUFFIXES: dict[str, str] = {suffix: f.backend for suffix, f in MESH_FORMATS.items()}
 
 _SPLITS = ("auto", "components", "none")
 
@@ -457,7 +468,7 @@ def _load_with_trimesh(
     path: pathlib.Path, suffix: str, timeout_s: float, memory_limit_mb: float
 ) -> _RawScene:
     """Read a format trimesh handles, in-process: its input is bounded first."""
-    fmt = _FORMAT_NAMES[suffix]
+    fmt = MESH_FORMATS[suffix].name
     trimesh = _require("trimesh", "trimesh", path, fmt)
     if suffix == ".3mf":
         for module in ("lxml", "networkx"):
@@ -528,7 +539,7 @@ def _load_with_cascadio(
     path: pathlib.Path, suffix: str, timeout_s: float, memory_limit_mb: float
 ) -> _RawScene:
     """Tessellate a STEP or IGES with cascadio in a child process; parse its GLB here."""
-    fmt = _FORMAT_NAMES[suffix]
+    fmt = MESH_FORMATS[suffix].name
     is_iges = fmt == "IGES"
     version = _installed_version("cascadio", "cascadio", path, fmt)
     trimesh = _require("trimesh", "trimesh", path, fmt)
@@ -566,7 +577,7 @@ def _load_with_cascadio(
 def _load_with_pymeshlab(
     path: pathlib.Path, suffix: str, timeout_s: float, memory_limit_mb: float
 ) -> _RawScene:
-    fmt = _FORMAT_NAMES[suffix]
+    fmt = MESH_FORMATS[suffix].name
     check = {".3ds": sniff.check_3ds, ".ctm": sniff.check_ctm}.get(suffix)
     if check and (problem := check(path)):
         raise _error(path, problem)
@@ -610,27 +621,15 @@ _LOADERS: dict[str, Callable[[pathlib.Path, str, float, float], _RawScene]] = {
 
 
 def _check_placement(path: pathlib.Path, placement) -> np.ndarray | None:
-    """Coerce ``placement`` to a proper rigid 4x4, or fail naming the file and the defect.
-
-    Scaling belongs to ``units`` and mirroring would turn faces inside out, so only
-    rotations and translations are accepted.
-    """
+    """``placement`` as a proper rigid 4x4 (``core.transforms.check_transform``: scaling
+    belongs to ``units`` and mirroring would turn faces inside out), or fail naming the file
+    and the defect."""
     if placement is None:
         return None
     try:
-        matrix = np.array(placement, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise _error(path, f"placement must be a 4x4 matrix of numbers: {exc}") from exc
-    if matrix.shape != (4, 4) or not np.isfinite(matrix).all():
-        raise _error(path, f"placement must be a finite 4x4 matrix, got shape {matrix.shape}")
-    rotation = matrix[:3, :3]
-    if not np.allclose(matrix[3], [0, 0, 0, 1], atol=1e-9) or not np.allclose(
-        rotation @ rotation.T, np.eye(3), atol=1e-6
-    ):
-        raise _error(path, "placement must be a rigid transform (rotation and translation)")
-    if np.linalg.det(rotation) < 0:
-        raise _error(path, "placement must not mirror (its rotation has determinant -1)")
-    return matrix
+        return check_transform(placement, "placement")
+    except ValueError as exc:
+        raise _error(path, str(exc)) from exc
 
 
 def _decide_units(path: pathlib.Path, raw: _RawScene, units: str | None) -> tuple[str, str]:
@@ -725,7 +724,7 @@ def _scaled_parts(
     """
     parts = [p for p in parts if len(p.faces)]
     if not parts:
-        raise _error(path, f"contains no triangles (read as {_FORMAT_NAMES[suffix]})")
+        raise _error(path, f"contains no triangles (read as {MESH_FORMATS[suffix].name})")
     for part in parts:
         # A damaged file can make a reader hand over 2-D points or ragged faces.
         for what, array in (("vertices", part.vertices), ("faces", part.faces)):
@@ -844,7 +843,7 @@ def load_mesh(
             )
 
     raw = _LOADERS[SUPPORTED_SUFFIXES[suffix]](path, suffix, timeout_s, memory_limit_mb)
-    report = [f"read as {_FORMAT_NAMES[suffix]} by {raw.backend}"]
+    report = [f"read as {MESH_FORMATS[suffix].name} by {raw.backend}"]
     report += raw.notes
 
     read_units, why = _decide_units(path, raw, units)

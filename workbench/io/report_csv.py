@@ -55,6 +55,7 @@ from typing import Any
 
 from workbench.core.arm import JOINT_NAMES
 from workbench.core.checks import SEVERITIES, rula_action
+from workbench.core.transforms import is_number
 from workbench.io.atomic import write_atomic
 
 __all__ = [
@@ -98,10 +99,6 @@ def _get(obj: Mapping, key: str, where: str) -> Any:
     return obj[key]
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
 def _number(obj: Mapping, key: str, where: str, *, nullable: bool = False,
             required: bool = True) -> None:
     name = f"{where}.{key}" if where else key
@@ -112,7 +109,7 @@ def _number(obj: Mapping, key: str, where: str, *, nullable: bool = False,
     value = obj[key]
     if value is None and nullable:
         return
-    if not _is_number(value) or not math.isfinite(value):
+    if not is_number(value) or not math.isfinite(value):
         raise _bad(name, f"expected a finite number, got {value!r}")
 
 
@@ -164,7 +161,7 @@ def _sequence(obj: Mapping, key: str, where: str) -> list:
 def _vec3(obj: Mapping, key: str, where: str) -> None:
     value = _get(obj, key, where)
     if (not isinstance(value, list | tuple) or len(value) != 3
-            or not all(_is_number(v) and math.isfinite(v) for v in value)):
+            or not all(is_number(v) and math.isfinite(v) for v in value)):
         raise _bad(f"{where}.{key}", f"expected [x, y, z] in mm, got {value!r}")
 
 
@@ -198,7 +195,7 @@ def _check_hand(hand: Mapping, where: str) -> None:
         _number(q, joint, f"{where}.q_deg")
         pair = _get(limits, joint, f"{where}.limits_deg")
         if (not isinstance(pair, list | tuple) or len(pair) != 2
-                or not all(_is_number(v) and math.isfinite(v) for v in pair)
+                or not all(is_number(v) and math.isfinite(v) for v in pair)
                 or not pair[0] < pair[1]):
             raise _bad(f"{where}.limits_deg.{joint}",
                        f"expected [lower, upper] with lower < upper, got {pair!r}")
@@ -215,7 +212,7 @@ def _check_hand(hand: Mapping, where: str) -> None:
     for key in _RULA_OPTIONAL:
         _integer(rula, key, f"{where}.rula", required=False)
     for key, value in rula.items():
-        if key not in _RULA_KNOWN and value is not None and not _is_number(value):
+        if key not in _RULA_KNOWN and value is not None and not is_number(value):
             raise _bad(f"{where}.rula.{key}", f"expected a number, got {value!r}")
 
     clearance = _mapping(hand, "clearance", where, nullable=True)
@@ -280,7 +277,7 @@ def check_results(results: Mapping) -> None:
     _string(results, "workbench_version", "")
     settings = _mapping(results, "settings", "")
     for key, value in settings.items():
-        if not (value is None or isinstance(value, str | bool) or _is_number(value)):
+        if not (value is None or isinstance(value, str | bool) or is_number(value)):
             raise _bad(f"settings.{key}", f"expected a number or a string, got {value!r}")
 
     manikin_ids: list[str] = []

@@ -76,7 +76,8 @@ from reportlab.platypus import (
 )
 
 from workbench.core.arm import JOINT_NAMES
-from workbench.core.checks import rula_action
+from workbench.core.checks import rula_action, setting_meaning
+from workbench.core.transforms import is_number
 from workbench.io.atomic import write_atomic
 from workbench.io.report_csv import SEVERITIES, check_results
 
@@ -462,7 +463,7 @@ class _Index:
         self.cells = {(c["point"], c["manikin"]): c for c in results["cells"]}
         settings = results.get("settings") or {}
         near = settings.get("near_limit_fraction")
-        self.near_fraction = float(near) if isinstance(near, int | float) and 0 <= near < 0.5 \
+        self.near_fraction = float(near) if is_number(near) and 0 <= near < 0.5 \
             else _NEAR_LIMIT_DEFAULT
         self.rula_warning = _setting_int(settings, "rula_warning_score", _RULA_WARNING_DEFAULT)
         self.rula_problem = _setting_int(settings, "rula_problem_score", _RULA_PROBLEM_DEFAULT)
@@ -872,28 +873,6 @@ _SOURCES = [
      "postures of each grasp and the palm contact are engineering estimates."),
 ]
 
-_SETTING_MEANINGS = {
-    "reach_margin_fraction": "a target reached beyond 1 - this fraction of the arm's reach is "
-                             "a warning (the edge of reach)",
-    "near_limit_fraction": "a joint within this fraction of its range from a limit is a "
-                           "warning (the pale ends of the joint charts)",
-    "clearance_warning_mm": "an arm segment closer than this to a part is a warning",
-    "rula_warning_score": "a RULA arm-and-wrist score from this on is a warning",
-    "rula_problem_score": "a RULA arm-and-wrist score from this on is a problem",
-    "rula_abduction_deg": "RULA: the upper arm counts as abducted beyond this angle",
-    "rula_wrist_neutral_deg": "RULA: the wrist is neutral within this flexion / extension",
-    "rula_wrist_deviation_deg": "RULA: the wrist is bent from the midline beyond this "
-                                "radial / ulnar deviation",
-    "rula_twist_midrange_fraction": "RULA: the wrist twist is mid-range within this fraction "
-                                    "of the pronation / supination range",
-    "rula_out_to_side_m": "RULA: the hand works out to the side beyond this lateral offset "
-                          "from the shoulder (metres)",
-    "collision_search_step_deg": "the swivel step of the search for a collision-free posture",
-    "collision_search_max_deg": "the widest swivel change searched for a collision-free "
-                                "posture",
-}
-
-
 def _setting_value(value) -> str:
     if isinstance(value, bool):
         return "yes" if value else "no"
@@ -933,7 +912,7 @@ def _method(ix: _Index) -> list[Flowable]:
         rows = [[_p("<b>Setting</b>", "cell"), _p("<b>Value</b>", "cell"),
                  _p("<b>Meaning</b>", "cell")]]
         rows += [[_p(_esc(k), "cell"), _p(_esc(_setting_value(v)), "cell"),
-                  _p(_esc(_SETTING_MEANINGS.get(k, "")), "cell")] for k, v in settings.items()]
+                  _p(_esc(setting_meaning(k)), "cell")] for k, v in settings.items()]
         t = Table(rows, colWidths=[48 * mm, 20 * mm, _BODY_W - 68 * mm], hAlign="LEFT")
         t.setStyle(TableStyle([("BACKGROUND", (0, 0), (-1, 0), _HEAD_BG),
                                ("VALIGN", (0, 0), (-1, -1), "TOP"),

@@ -28,7 +28,7 @@ from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from workbench.core import grasps
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
-from workbench.core.transforms import rot_x
+from workbench.core.transforms import check_finite, rot_x
 from workbench.render import colours
 
 __all__ = [
@@ -49,30 +49,14 @@ __all__ = [
 #: that a control behind the arm stays visible.
 ARM_RADII_M = (0.042, 0.036, 0.033, 0.024)
 
-#: Finger flexion (MCP, PIP, DIP, degrees) drawn for each grasp mode: the grasp module's
-#: postures where it has them, sketches for the power grips (the drawing only, not the model).
-_FINGER_FLEXION_DEG = {
-    "cylindrical": (40.0, 85.0, 45.0),
-    "spherical": (30.0, 45.0, 25.0),
-    "hook": (*grasps.HOOK_FLEXION_DEG, 20.0),
-    "pad_to_pad": grasps.PINCH_FLEXION_DEG,
-    "lateral_pinch": grasps.KEY_PINCH_FLEXION_DEG,
-    "fingertip_push": grasps.PUSH_FLEXION_DEG,
-}
+#: Finger flexion (MCP, PIP, DIP, degrees) of a hand drawn without a grasp mode: relaxed.
+#: Each grasp mode's is the core's (``grasps.FINGER_FLEXION_DEG``).
+_RELAXED_FLEXION_DEG = (15.0, 20.0, 10.0)
 
 
 # ---------------------------------------------------------------------------------------
 # numpy <-> VTK
 # ---------------------------------------------------------------------------------------
-def _check_points(value, name: str, shape=(3,)) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != shape:
-        raise ValueError(f"{name}: expected shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: must be finite")
-    return arr
-
-
 def polydata_from_arrays(vertices, faces, normals=None) -> vtkPolyData:
     """A triangle vtkPolyData from ``(n, 3) float`` vertices and ``(m, 3) int`` faces.
 
@@ -300,8 +284,8 @@ def capsule_actor(p0, p1, radius, color=colours.ARM_RGB, opacity: float = 1.0) -
 
     One closed surface with smooth normals: an arm segment with its joints rounded.
     """
-    a = _check_points(p0, "p0")
-    b = _check_points(p1, "p1")
+    a = check_finite(p0, "p0", (3,))
+    b = check_finite(p1, "p1", (3,))
     r0, r1 = (radius, radius) if np.isscalar(radius) else tuple(radius)
     if not (r0 > 0 and r1 > 0):
         raise ValueError(f"radius: must be > 0, got {radius!r}")
@@ -407,10 +391,10 @@ def point_marker(position, status_color, radius_m: float = 0.009, stem_from=None
     The ball is lit mostly by ambient light so that its colour stays close to the status
     colour from every side (the status is the message, not the shape).
     """
-    p = _check_points(position, "position")
+    p = check_finite(position, "position", (3,))
     polys = [_sphere_poly(p, radius_m, resolution=28)]
     if stem_from is not None:
-        s = _check_points(stem_from, "stem_from")
+        s = check_finite(stem_from, "stem_from", (3,))
         if np.linalg.norm(p - s) > radius_m:
             v, f, n = _capsule_arrays(s, p, 0.18 * radius_m, 0.18 * radius_m, around=12,
                                       rings=2)
@@ -455,7 +439,7 @@ def _hand_local(side: str, hand_length_m: float, hand_breadth_m: float,
     palm_len = grasps.MIDDLE_MCP_HL * hl
     x0 = grasps.FINGERS_CENTRE_HB * hb
     polys = [_box_poly([x0, 0.0, 0.5 * palm_len], np.eye(3), [0.95 * hb, thick, palm_len])]
-    flex = _FINGER_FLEXION_DEG.get(grasp_mode or "", (15.0, 20.0, 10.0))
+    flex = grasps.FINGER_FLEXION_DEG.get(grasp_mode or "", _RELAXED_FLEXION_DEG)
     lengths = [f * hl for f in grasps.MIDDLE_PHALANGES_HL]
     thickness = [grasps.MIDDLE_PROXIMAL_THICKNESS_HB * hb,
                  grasps.MIDDLE_MIDDLE_THICKNESS_HB * hb, 0.9 * grasps.MIDDLE_MIDDLE_THICKNESS_HB
@@ -529,16 +513,16 @@ def arm_actors(elbow, wrist, grasp_frame, shoulder, radii=ARM_RADII_M, color=col
         ``"upper_arm"``, ``"forearm"``, ``"hand"`` and (unless ``triad_length_m`` is 0)
         ``"grasp_triad"``, each a vtkActor.
     """
-    s = _check_points(shoulder, "shoulder")
-    e = _check_points(elbow, "elbow")
-    w = _check_points(wrist, "wrist")
-    g = _check_points(grasp_frame, "grasp_frame", (4, 4))
+    s = check_finite(shoulder, "shoulder", (3,))
+    e = check_finite(elbow, "elbow", (3,))
+    w = check_finite(wrist, "wrist", (3,))
+    g = check_finite(grasp_frame, "grasp_frame", (4, 4))
     if side not in ("right", "left"):
         raise ValueError(f"side: must be 'right' or 'left', got {side!r}")
     if len(radii) != 4:
         raise ValueError(f"radii: expected 4 radii, got {radii!r}")
     h = (_hand_frame_guess(w, g, side) if hand_frame is None
-         else _check_points(hand_frame, "hand_frame", (4, 4)))
+         else check_finite(hand_frame, "hand_frame", (4, 4)))
     hand_rgb = tuple(0.7 * c for c in color) if color != colours.ARM_RGB else colours.HAND_RGB
     actors = {
         "upper_arm": capsule_actor(s, e, (radii[0], radii[1]), color, opacity),
@@ -557,12 +541,12 @@ def arm_actors(elbow, wrist, grasp_frame, shoulder, radii=ARM_RADII_M, color=col
 # ---------------------------------------------------------------------------------------
 def reach_envelope_actor(envelope, shoulder2world=None, color=colours.ENVELOPE_RGB,
                          opacity: float = 0.22) -> vtkActor:
-    """A translucent surface of a :class:`~workbench.render.envelope.ReachEnvelope`.
+    """A translucent surface of a :class:`~workbench.core.envelope.ReachEnvelope`.
 
     ``shoulder2world``: the ``(4, 4)`` shoulder-to-product transform of the arm
     (``ManikinPlacement.shoulder2world(side)``); identity if not given.
     """
-    t = np.eye(4) if shoulder2world is None else _check_points(shoulder2world,
+    t = np.eye(4) if shoulder2world is None else check_finite(shoulder2world,
                                                                 "shoulder2world", (4, 4))
     v = envelope.vertices @ t[:3, :3].T + t[:3, 3]
     poly = polydata_from_arrays(v, envelope.faces)

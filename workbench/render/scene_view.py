@@ -62,6 +62,7 @@ from workbench.core.scene import (
     connect_all,
     disconnect_all,
 )
+from workbench.core.transforms import check_finite
 from workbench.render import actors, cameras, colours
 
 __all__ = [
@@ -910,7 +911,7 @@ class SceneView:
     def world_to_display(self, point) -> tuple[float, float]:
         """Where a product-frame point is drawn: VTK display ``(x, y)``, origin bottom-left
         (with the current camera)."""
-        p = actors._check_points(point, "point")
+        p = check_finite(point, "point", (3,))
         self.renderer.SetWorldPoint(float(p[0]), float(p[1]), float(p[2]), 1.0)
         self.renderer.WorldToDisplay()
         x, y, _ = self.renderer.GetDisplayPoint()
@@ -943,8 +944,8 @@ class SceneView:
         What a drag moves a control on: the plane through it facing the camera, so that the
         control follows the mouse at its own depth.
         """
-        p0 = actors._check_points(plane_point, "plane_point")
-        n = actors._check_points(plane_normal, "plane_normal")
+        p0 = check_finite(plane_point, "plane_point", (3,))
+        n = check_finite(plane_normal, "plane_normal", (3,))
         length = float(np.linalg.norm(n))
         if length == 0.0:
             raise ValueError("plane_normal: must not be zero")

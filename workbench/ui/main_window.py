@@ -45,6 +45,7 @@ from workbench.io.layout_file import (
     save_layout,
     save_session,
 )
+from workbench.io.meshes import SUPPORTED_SUFFIXES
 from workbench.render.scene_view import MeshSource
 from workbench.ui.autosave import Autosaver
 from workbench.ui.commands import push_changes
@@ -80,8 +81,8 @@ RECOMPUTE_DELAY_MS = 300
 #: marker follow every mouse move; the panel's figures are read at human speed).
 DRAG_PANEL_INTERVAL_S = 0.1
 
-_MESH_SUFFIXES = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".3mf", ".step", ".stp",
-                  ".iges", ".igs", ".3ds", ".dae", ".wrl", ".x3d", ".ctm")
+#: What the import dialog offers and a drop imports: every suffix the mesh loader reads.
+_MESH_SUFFIXES = tuple(SUPPORTED_SUFFIXES)
 _MESH_FILTER = ("Meshes and CAD (" + " ".join(f"*{s}" for s in _MESH_SUFFIXES)
                 + ");;All files (*)")
 _SAVE_FILTERS = {"session": "Sessions, with the results (*.session.json)",
