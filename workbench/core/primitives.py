@@ -27,7 +27,6 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from workbench.core.transforms import check_rotation, check_transform, is_number
 
@@ -495,6 +494,8 @@ def _cylinder_from_axis(pts: np.ndarray, a0: np.ndarray, loss: str = "linear",
         radial = d - np.outer(d @ a, a)
         return np.linalg.norm(radial, axis=1) - x[4]
 
+    from scipy.optimize import least_squares  # here: its import costs 0.35 s of every start
+
     sol = least_squares(residuals, np.array([0.0, 0.0, 0.0, 0.0, r0]), loss=loss,
                         f_scale=f_scale, x_scale="jac", method="trf")
     a, p = line(sol.x)
@@ -602,6 +603,8 @@ def fit_sphere(points) -> tuple[Sphere, FitResult]:
 
     def residuals(x):
         return np.linalg.norm(scaled - x[:3], axis=1) - x[3]
+
+    from scipy.optimize import least_squares  # here: its import costs 0.35 s of every start
 
     fit = least_squares(residuals, np.r_[c0, r0], x_scale="jac", method="trf")
     centre = c + s * fit.x[:3]

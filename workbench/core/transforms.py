@@ -31,6 +31,7 @@ __all__ = [
 
 #: Reflection of the x-axis: maps a right-arm posture onto the left arm (docs/kinematics.md).
 MIRROR_X = np.diag([-1.0, 1.0, 1.0])
+_IDENTITY = np.eye(3)
 
 
 #: How far a rotation matrix ``R`` may be from orthonormal, for every check of a rotation or
@@ -55,7 +56,7 @@ def check_finite(value, name: str, shape: tuple[int, ...] | None = None) -> np.n
         raise ValueError(f"{name}: expected numbers, got {value!r}") from None
     if shape is not None and arr.shape != shape:
         raise ValueError(f"{name}: expected shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name}: must be finite, got {np.array2string(arr, precision=4)}")
     return arr
 
@@ -72,13 +73,21 @@ def check_unit_vector(value, name: str) -> np.ndarray:
     return unit / float(np.linalg.norm(unit))
 
 
+#: ``np.allclose``'s relative tolerance against the identity, written out (the test runs
+#: for every target of every solve; allclose's generality costs 20 us of a 60 us solve).
+_ORTHONORMAL_SLACK = ROTATION_TOL + 1e-5 * np.eye(3)
+
+
 def _is_orthonormal(rot: np.ndarray, tol: float) -> bool:
-    return bool(np.allclose(rot @ rot.T, np.eye(3), atol=tol))
+    """``np.allclose(rot @ rot.T, I, atol=tol)``."""
+    slack = _ORTHONORMAL_SLACK if tol == ROTATION_TOL else tol + 1e-5 * np.eye(3)
+    return bool((np.abs(rot @ rot.T - _IDENTITY) <= slack).all())
 
 
 def _mirrors(rot: np.ndarray) -> bool:
     """An orthonormal matrix of determinant -1: a reflection, which turns faces inside out."""
-    return bool(np.linalg.det(rot) < 0.0)
+    (a, b, c), (d, e, f), (g, h, i) = rot.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) < 0.0
 
 
 def check_rotation(value, name: str, tol: float = ROTATION_TOL) -> np.ndarray:
