@@ -13,12 +13,12 @@ from PySide6.QtCore import Qt
 from workbench.core import anthropometry as anthro
 from workbench.core.arm import JOINT_NAMES
 from workbench.core.primitives import Sphere
+from workbench.core.results_model import ResultsModel
 from workbench.core.scene import InteractionPoint, ManikinPlacement
 from workbench.io.layout_file import load_layout
 from workbench.render import colours
 from workbench.ui.details_panel import DetailsPanel
 from workbench.ui.palette import severity_colour, text_colour
-from workbench.ui.results_state import ResultsState
 from workbench.ui.results_table import SEVERITY_RANK_ROLE, ResultsTable
 from workbench.ui.scene_tree import SceneTree
 
@@ -30,7 +30,7 @@ def layout():
 
 @pytest.fixture
 def state(layout, qtbot):
-    s = ResultsState(layout)
+    s = ResultsModel(layout)
     yield s
     s.close()
 

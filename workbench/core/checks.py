@@ -30,6 +30,7 @@ __all__ = [
     "setting_meaning",
     "upper_arm_finding",
     "worst",
+    "worst_status",
 ]
 
 SEVERITIES = ("ok", "warning", "problem")
@@ -165,6 +166,12 @@ class Finding:
     def to_dict(self) -> dict:
         return {"code": self.code, "severity": self.severity, "reason": self.reason,
                 "figures": dict(self.figures)}
+
+
+def worst_status(statuses) -> str | None:
+    """The most severe of some statuses (``None`` for none, unknown strings ignored)."""
+    ranks = [SEVERITIES.index(s) for s in statuses if s in SEVERITIES]
+    return SEVERITIES[max(ranks)] if ranks else None
 
 
 def worst(findings) -> str:

@@ -13,6 +13,8 @@ All colours are RGB triples of floats in [0, 1].
 
 from __future__ import annotations
 
+from workbench.core.checks import SEVERITIES, worst_status
+
 __all__ = [
     "ARM_RGB",
     "BACKGROUND_BOTTOM_RGB",
@@ -34,8 +36,9 @@ __all__ = [
     "worst_status",
 ]
 
-#: Severities from least to most severe (the analysis' order).
-SEVERITY_ORDER: tuple[str, ...] = ("ok", "warning", "problem")
+#: Severities from least to most severe: the analysis' own table (``core.checks``), and
+#: :func:`worst_status` its rule, re-exported for the views.
+SEVERITY_ORDER: tuple[str, ...] = SEVERITIES
 
 #: The status of a point, as its marker shows it.
 SEVERITY_RGB: dict[str, tuple[float, float, float]] = {
@@ -80,9 +83,3 @@ BACKGROUND_BOTTOM_RGB = (0.80, 0.82, 0.86)
 def status_rgb(status: str | None) -> tuple[float, float, float]:
     """The colour of a status; ``None`` or an unknown string gives :data:`UNKNOWN_RGB`."""
     return SEVERITY_RGB.get(status, UNKNOWN_RGB) if status is not None else UNKNOWN_RGB
-
-
-def worst_status(statuses) -> str | None:
-    """The most severe of some statuses (``None`` for none, unknown strings ignored)."""
-    ranks = [SEVERITY_ORDER.index(s) for s in statuses if s in SEVERITY_ORDER]
-    return SEVERITY_ORDER[max(ranks)] if ranks else None

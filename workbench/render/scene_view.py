@@ -19,10 +19,12 @@ group               actors
 
 The view subscribes to ``layout.events``; each handler (``_on_point_changed(id)`` ...)
 rebuilds only the group of that object, and a removal takes its actors out of the renderer.
-Results (``docs/results-format.md``) come in through :meth:`SceneView.set_results`; an edited
-point or manikin makes its results stale, so its marker turns grey (unknown) and a posture
-shown on it is taken away until new results arrive. No Qt here: the GUI's viewport owns the
-render window and calls ``Render()``.
+Results (``docs/results-format.md``) come from a
+:class:`~workbench.core.results_model.ResultsModel` (the window's, shared with its panels, or
+the view's own, filled by :meth:`SceneView.set_results`): what it holds stale (an edited
+point or manikin, a moved part near an arm) turns its marker grey (unknown), and a posture
+shown on an edited point is taken away until new results arrive. No Qt here: the GUI's
+viewport owns the render window and calls ``Render()``.
 
 Picking (:meth:`SceneView.pick_part`, :meth:`SceneView.point_at`) works in VTK display
 coordinates: pixels of the render window, origin bottom-left; the GUI converts its widget
@@ -55,6 +57,7 @@ from workbench.core.arm import JOINT_NAMES, Arm
 from workbench.core.envelope import ReachEnvelope, reach_envelope
 from workbench.core.kinematics import forward
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
+from workbench.core.results_model import ResultsModel
 from workbench.core.scene import (
     InteractionPoint,
     Layout,
@@ -350,6 +353,11 @@ class SceneView:
         error kept in :attr:`errors` (the view does not fail).
     subscribe : bool
         Follow the layout's events (off for a one-off picture).
+    results : ResultsModel, optional
+        The results to colour the markers and draw the postures by, and what of them is
+        still true (:class:`workbench.core.results_model.ResultsModel`: the window's one
+        model, shared with its panels); by default a model of the view's own, filled by
+        :meth:`set_results`.
     marker_radius_m : float, optional
         The status markers' radius; by default 1 % of the product's diagonal, between 8 and
         25 mm, so that markers read in a picture of the whole product.
@@ -357,7 +365,7 @@ class SceneView:
 
     def __init__(self, layout: Layout, renderer: vtkRenderer,
                  mesh_loader: MeshSource | MeshCache | None = None, *,
-                 subscribe: bool = True,
+                 subscribe: bool = True, results: ResultsModel | None = None,
                  marker_radius_m: float | None = None, _cache: MeshCache | None = None) -> None:
         if not isinstance(layout, Layout):
             raise ValueError(f"layout: expected a Layout, got {type(layout).__name__}")
@@ -371,12 +379,11 @@ class SceneView:
         self._cache = _cache
         self._groups: dict[tuple, list[vtkProp]] = {}
         self.errors: dict[str, str] = {}
-        self._results: dict | None = None
-        self._status: dict[str, str] = {}  # point id -> worst status over the manikins
-        self._cells: dict[tuple[str, str], dict] = {}
-        self._stale: set[str] = set()  # points and manikins edited since the results
+        self._owns_results = results is None
+        #: The results shown and what of them is stale (one model for every view).
+        self.results = ResultsModel(layout) if results is None else results
+        self._results_shown = self.results.results  # the document the posture was drawn from
         self._posture: tuple[str, str, str | None] | None = None
-        self._live: dict[str, dict] = {}  # point id -> a cell computed during a drag
         self._body_cache: dict[tuple, list[vtkProp]] = {}  # (manikin, arms used) -> sketch
         # point id -> (the point its actors were built for, their status colour, the shift
         # applied to them since): a moved point's actors are shifted, not rebuilt
@@ -396,6 +403,7 @@ class SceneView:
                                 else float(marker_radius_m))
         for point in layout.points:
             self._build_point(point.id)
+        self.results.changed.connect(self._on_results_changed)
         if subscribe:
             ev = layout.events
             self._connections += connect_all(((ev.part_added, self._on_part_added),
@@ -490,26 +498,9 @@ class SceneView:
 
     # -- points -----------------------------------------------------------------------------
     def status_of(self, point_id: str) -> str | None:
-        """The point's worst status in the current results (``None``: unknown or stale);
-        a live cell (:meth:`set_live_cell`) speaks for its point."""
-        if point_id in self._live:
-            return self._live[point_id].get("status")
-        if point_id in self._stale:
-            return None
-        return self._status.get(point_id)
-
-    def set_live_cell(self, point_id: str, cell: dict | None) -> None:
-        """Show a cell computed while the point is being dragged (one manikin's, from
-        ``core.live.LiveCell``) in place of the results' stale ones: the marker takes its
-        status and :meth:`cell` returns it, so :meth:`show_posture` draws it. ``None``
-        drops it (the drag ended); :meth:`set_results` drops them all."""
-        before = self.status_of(point_id)
-        if cell is None:
-            self._live.pop(point_id, None)
-        else:
-            self._live[point_id] = cell
-        if point_id in self.layout.point_ids and self.status_of(point_id) != before:
-            self._build_point(point_id)  # the marker's colour
+        """The status the point's marker shows: :meth:`ResultsModel.worst` (``None``:
+        unknown or stale; a dragged point's live cell speaks for it)."""
+        return self.results.worst(point_id)
 
     def _build_point(self, point_id: str) -> None:
         point = self.layout.point(point_id)
@@ -549,8 +540,6 @@ class SceneView:
         self._build_point(point_id)
 
     def _on_point_changed(self, point_id: str) -> None:
-        if self._results is not None:
-            self._stale.add(point_id)
         if self._posture is not None and self._posture[0] == point_id:
             self.clear_posture()
         self._build_point(point_id)
@@ -568,8 +557,6 @@ class SceneView:
         pass  # nothing is drawn for a manikin until a posture or an envelope is asked for
 
     def _on_manikin_changed(self, manikin_id: str) -> None:
-        if self._results is not None:
-            self._stale.add(f"manikin:{manikin_id}")
         if self._posture is not None and self._posture[1] == manikin_id:
             self.clear_posture()
         for mid, side in list(self._envelopes):
@@ -586,44 +573,34 @@ class SceneView:
         self._update_peeling()
 
     # -- results ----------------------------------------------------------------------------
-    def set_results(self, results, manikin_id: str | None = None) -> None:
-        """Colour the markers by the results (a results dict or an ``AnalysisResult``).
+    def set_results(self, results) -> None:
+        """Show these results (a results dict or an ``AnalysisResult``; ``None`` clears
+        them): :meth:`ResultsModel.set_results` of the view's model, which every view of it
+        hears."""
+        self.results.set_results(results)
 
-        Each point's marker shows its worst status over the manikins, or over
-        ``manikin_id``'s cells only when given. ``None`` clears the results.
-        """
-        if results is not None and hasattr(results, "to_dict"):
-            results = results.to_dict()
-        if results is not None and not isinstance(results, dict):
-            raise ValueError(f"results: expected a results dict, got {type(results).__name__}")
-        self._results = results
-        self._stale.clear()
-        self._live.clear()
-        self._status.clear()
-        self._cells.clear()
-        for cell in (results or {}).get("cells", []):
-            self._cells[(cell["point"], cell["manikin"])] = cell
-            if manikin_id is not None and cell["manikin"] != manikin_id:
-                continue
-            worst = colours.worst_status([self._status.get(cell["point"]), cell["status"]])
-            self._status[cell["point"]] = worst
+    def _on_results_changed(self) -> None:
+        """The results were replaced or went stale, or a live cell came or went: the
+        markers whose status changed are recoloured; new results redraw the posture shown
+        (or take it away when they have no such cell)."""
+        if self._closed:
+            return
         for point in self.layout.points:
-            self._build_point(point.id)
-        if self._posture is not None:
-            try:
-                self.show_posture(*self._posture)
-            except KeyError:  # the new results have no such cell
-                self.clear_posture()
+            built = self._points_built.get(point.id)
+            if built is None or built[1] != self.status_of(point.id):
+                self._build_point(point.id)
+        if self.results.results is not self._results_shown:
+            self._results_shown = self.results.results
+            if self._posture is not None:
+                try:
+                    self.show_posture(*self._posture)
+                except (KeyError, ValueError, TypeError):  # no such cell, or not drawable
+                    self.clear_posture()
 
     def cell(self, point_id: str, manikin_id: str) -> dict | None:
-        """The results cell of a point and a manikin (``None`` if absent or stale), or
-        the live one of a point being dragged."""
-        live = self._live.get(point_id)
-        if live is not None and live.get("manikin") == manikin_id:
-            return live
-        if point_id in self._stale or f"manikin:{manikin_id}" in self._stale:
-            return None
-        return self._cells.get((point_id, manikin_id))
+        """The results cell of a point and a manikin as it is still true (``None`` if
+        absent or stale), or the live one of a point being dragged."""
+        return self.results.current_cell(point_id, manikin_id)
 
     # -- postures ---------------------------------------------------------------------------
     def clear_posture(self) -> None:
@@ -1102,15 +1079,8 @@ class SceneView:
         """The same scene (results, posture, envelopes, selection) in another renderer,
         sharing the mesh data and not following the layout's events: what a snapshot
         draws, so the GUI's window and its OpenGL resources are never touched."""
-        other = SceneView(self.layout, renderer, subscribe=False,
+        other = SceneView(self.layout, renderer, subscribe=False, results=self.results,
                           marker_radius_m=self.marker_radius_m, _cache=self._cache)
-        if self._results is not None:
-            other._results = self._results
-            other._status = dict(self._status)
-            other._cells = dict(self._cells)
-            other._stale = set(self._stale)
-            for point in self.layout.points:
-                other._build_point(point.id)
         if self._posture is not None:
             other.show_posture(*self._posture)
         for mid, side in self._envelopes:
@@ -1124,6 +1094,9 @@ class SceneView:
         if self._closed:
             return
         disconnect_all(self._connections)
+        self.results.changed.disconnect(self._on_results_changed)
+        if self._owns_results:
+            self.results.close()
         for key in list(self._groups):
             self._remove_group(key)
         self._preview = None

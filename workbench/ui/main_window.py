@@ -2,10 +2,11 @@
 details of the selected cell in docks, menus, a toolbar and a status bar.
 
 It wires views to one model (a :class:`~workbench.core.scene.Layout`) and to the results
-shown for it (:class:`~workbench.ui.results_state.ResultsState`); every panel follows the
-layout's events itself. The window owns what no single panel does: which file is open,
-running the analysis (through :class:`~workbench.ui.workers.AnalysisRunner`, off the GUI
-thread), the selection shared by the panels, files in and out, and the window's settings.
+shown for it (:class:`~workbench.core.results_model.ResultsModel`, one for the table, the
+tree, the details and the 3D view alike); every panel follows the layout's events itself.
+The window owns what no single panel does: which file is open, running the analysis
+(through :class:`~workbench.ui.workers.AnalysisRunner`, off the GUI thread), the selection
+shared by the panels, files in and out, and the window's settings.
 
 Errors a user can cause (a corrupted file, a missing mesh, a folder that cannot be written)
 are shown in a critical message box naming the file and every problem; never a traceback.
@@ -37,6 +38,7 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.core import edits
+from workbench.core.results_model import ResultsModel
 from workbench.core.scene import Layout, Part
 from workbench.io.layout_file import (
     LayoutFileError,
@@ -52,7 +54,6 @@ from workbench.ui.commands import push_changes
 from workbench.ui.details_panel import DetailsPanel
 from workbench.ui.manikin_panel import ManikinPanel
 from workbench.ui.properties_panel import PropertiesPanel
-from workbench.ui.results_state import ResultsState
 from workbench.ui.results_table import ResultsTable
 from workbench.ui.scene_tree import SceneTree
 from workbench.ui.viewport import STANDARD_VIEWS, Viewport
@@ -182,8 +183,8 @@ class MainWindow(QMainWindow):
         self.undo_stack.cleanChanged.connect(self._on_clean_changed)
         if auto_analyse is None:
             auto_analyse = _setting_bool(self.settings, "analysis/auto", True)
-        self.state = ResultsState(self.layout, self, part_bounds=self._part_bounds)
-        self.viewport = Viewport(self.layout, mesh_loader, self)
+        self.state = ResultsModel(self.layout, part_bounds=self._part_bounds)
+        self.viewport = Viewport(self.layout, mesh_loader, self, results=self.state)
         # The 3D view is what the window is for: on a small screen the docks give way.
         self.viewport.setMinimumSize(360, 260)
         self.setCentralWidget(self.viewport)
@@ -559,11 +560,7 @@ class MainWindow(QMainWindow):
     def show_results(self, results: dict | None, analysed: Layout | None = None) -> None:
         """Show a results document in every panel (``analysed``: the layout as the analysis
         saw it, so that what was edited since is shown stale)."""
-        self.state.set_results(results, analysed)
-        try:
-            self.viewport.set_results(results)
-        except (KeyError, ValueError, TypeError) as exc:  # a session's results from elsewhere
-            log.warning("results not shown in the 3D view: %s", exc)
+        self.state.set_results(results, analysed)  # every panel and the 3D view follow it
         if self.selected_cell is not None:
             self.select_cell(*self.selected_cell, frame=False)
 
@@ -747,7 +744,7 @@ class MainWindow(QMainWindow):
 
     def _recompute_stale(self) -> None:
         """Analyse again what the edits made stale: only those points when the rest still
-        holds (``ResultsState.to_recompute``), merged into the results when done."""
+        holds (``ResultsModel.to_recompute``), merged into the results when done."""
         if self._closed or not self.auto_analyse or not self.layout.points \
                 or self._drag is not None:
             return
@@ -1018,7 +1015,6 @@ class MainWindow(QMainWindow):
             changes.insert(0, edits.Change("part", self.layout.part(part.id), part))
         edits.apply_changes(self.layout, changes)  # live, not undoable: end_drag pushes one
         self.state.set_live_cell(point_id, cell)
-        self.viewport.scene.set_live_cell(point_id, cell)
         manikin = drag["manikin"]
         label = _item_label(self.layout, "point", point_id)
         if t0 - drag.get("details_at", 0.0) > DRAG_PANEL_INTERVAL_S:  # read at human speed
@@ -1065,7 +1061,6 @@ class MainWindow(QMainWindow):
         drag["live"].close()
         edits.apply_changes(self.layout, edits.replace_changes(self.layout, drag["before"]))
         self.state.set_live_cell(point_id, None)
-        self.viewport.scene.set_live_cell(point_id, None)
         self.statusBar().showMessage("move cancelled", 8000)
         if self.selected_cell is not None:
             self.select_cell(*self.selected_cell)

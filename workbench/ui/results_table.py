@@ -6,7 +6,7 @@ an edit has made stale is grey and says so. Clicking a column header sorts the p
 severity for that manikin (worst first on the second click); the row headers name the
 points and follow the sort.
 
-The model reads a :class:`~workbench.ui.results_state.ResultsState` and the layout's points
+The model reads a :class:`~workbench.core.results_model.ResultsModel` and the layout's points
 and manikins, and resets when either changes; the view only sorts and selects.
 """
 
@@ -32,14 +32,19 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from workbench.core.results_model import ResultsModel
 from workbench.core.scene import Layout, connect_all, disconnect_all
 from workbench.render import colours
 from workbench.ui.palette import qcolor, severity_colour, text_colour
-from workbench.ui.results_state import ResultsState
 from workbench.ui.throttle import Throttle
 
-__all__ = ["MANIKIN_ID_ROLE", "POINT_ID_ROLE", "SEVERITY_RANK_ROLE", "ResultsModel",
-           "ResultsTable"]
+__all__ = [
+    "MANIKIN_ID_ROLE",
+    "POINT_ID_ROLE",
+    "SEVERITY_RANK_ROLE",
+    "ResultsTable",
+    "ResultsTableModel",
+]
 
 #: The sort key of a cell: 0 ok, 1 warning, 2 problem; -1 no result, -0.5 stale.
 SEVERITY_RANK_ROLE = Qt.ItemDataRole.UserRole + 1
@@ -57,17 +62,17 @@ _Index = QModelIndex | QPersistentModelIndex
 REFRESH_INTERVAL_MS = 100
 
 
-class ResultsModel(QAbstractTableModel):
+class ResultsTableModel(QAbstractTableModel):
     """Points x manikins of the current results (Qt's table model).
 
     Parameters
     ----------
     layout : Layout
-    state : ResultsState
+    state : ResultsModel
     parent : QObject, optional
     """
 
-    def __init__(self, layout: Layout, state: ResultsState, parent=None) -> None:
+    def __init__(self, layout: Layout, state: ResultsModel, parent=None) -> None:
         super().__init__(parent)
         self._state = state
         self._layout = layout
@@ -239,7 +244,7 @@ class _StatusDelegate(QStyledItemDelegate):
 
 
 class ResultsTable(QTableView):
-    """The sortable view of a :class:`ResultsModel` (through a ``QSortFilterProxyModel``).
+    """The sortable view of a :class:`ResultsTableModel` (through a ``QSortFilterProxyModel``).
 
     Emits :attr:`cell_selected` with ``(point id, manikin id)`` when the current cell
     changes, whatever the sort order.
@@ -247,10 +252,10 @@ class ResultsTable(QTableView):
 
     cell_selected = Signal(str, str)
 
-    def __init__(self, layout: Layout, state: ResultsState,
+    def __init__(self, layout: Layout, state: ResultsModel,
                  parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.results_model = ResultsModel(layout, state, self)
+        self.results_model = ResultsTableModel(layout, state, self)
         self.proxy = QSortFilterProxyModel(self)
         self.proxy.setSourceModel(self.results_model)
         self.proxy.setSortRole(SEVERITY_RANK_ROLE)

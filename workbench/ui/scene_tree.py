@@ -13,6 +13,7 @@ from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QAbstractItemView, QTreeWidget, QTreeWidgetItem, QWidget
 
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
+from workbench.core.results_model import ResultsModel
 from workbench.core.scene import (
     InteractionPoint,
     Layout,
@@ -21,7 +22,6 @@ from workbench.core.scene import (
     disconnect_all,
 )
 from workbench.ui.palette import status_icon
-from workbench.ui.results_state import ResultsState
 
 __all__ = ["SECTIONS", "SceneTree", "describe_primitive"]
 
@@ -71,7 +71,7 @@ class SceneTree(QTreeWidget):
     Parameters
     ----------
     layout : Layout
-    state : ResultsState
+    state : ResultsModel
         Where the points' status icons come from (worst over the manikins; grey when
         unknown or stale).
     parent : QWidget, optional
@@ -80,7 +80,7 @@ class SceneTree(QTreeWidget):
     #: ``(kind, id)`` of the item the user selected: kind is "part", "point" or "manikin".
     selected = Signal(str, str)
 
-    def __init__(self, layout: Layout, state: ResultsState,
+    def __init__(self, layout: Layout, state: ResultsModel,
                  parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setColumnCount(2)

@@ -44,6 +44,7 @@ from vtkmodules.qt.QVTKRenderWindowInteractor import QVTKRenderWindowInteractor
 from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTrackballCamera
 from vtkmodules.vtkRenderingCore import vtkRenderer
 
+from workbench.core.results_model import ResultsModel
 from workbench.core.scene import Layout
 from workbench.io.meshes import MeshError, load_mesh
 from workbench.render.scene_view import MeshCache, MeshSource, Pick, SceneView, style_renderer
@@ -234,9 +235,15 @@ class Viewport(QWidget):
     point_drag_cancelled = Signal(str)
 
     def __init__(self, layout: Layout, mesh_loader: MeshSource | None = None,
-                 parent: QWidget | None = None) -> None:
+                 parent: QWidget | None = None, *,
+                 results: ResultsModel | None = None) -> None:
         super().__init__(parent)
         self._mesh_source = mesh_loader
+        #: The results the markers and postures show (the window's one model, or the
+        #: view's own): any change of them is drawn at the next frame.
+        self.results = ResultsModel(layout) if results is None else results
+        self._owns_results = results is None
+        self.results.changed.connect(self.request_render)
         self.meshes = self._new_mesh_cache()
         self._finalized = False
         self.interactor = _Interactor(self)
@@ -261,7 +268,7 @@ class Viewport(QWidget):
         self._render_timer.setSingleShot(True)
         self._render_timer.setInterval(0)
         self._render_timer.timeout.connect(self.render_now)
-        self.scene = SceneView(layout, self.renderer, self.meshes)
+        self.scene = SceneView(layout, self.renderer, self.meshes, results=self.results)
         self.scene.view("iso")
 
     def _new_mesh_cache(self) -> MeshCache:
@@ -291,7 +298,9 @@ class Viewport(QWidget):
         self.meshes = self._new_mesh_cache()  # the new layout's files are read afresh
         for ref, loaded in read or ():
             self.remember_mesh(ref, loaded)
-        self.scene = SceneView(layout, self.renderer, self.meshes)
+        if self._owns_results:
+            self.results.set_layout(layout)  # else the window's model has followed already
+        self.scene = SceneView(layout, self.renderer, self.meshes, results=self.results)
         self.scene.view("iso")
         self.request_render()
 
@@ -315,9 +324,9 @@ class Viewport(QWidget):
         return list(refs.values())
 
     def set_results(self, results: dict | None) -> None:
-        """Colour the markers by a results document (``None``: no results)."""
-        self.scene.set_results(results)
-        self.request_render()
+        """Colour the markers by a results document (``None``: no results): set on the
+        view's results model, which the window's panels share."""
+        self.results.set_results(results)
 
     def show_posture(self, point_id: str, manikin_id: str, frame: bool = True) -> None:
         """Draw the manikin's posture at the point (and aim the camera at it)."""
@@ -632,6 +641,9 @@ class Viewport(QWidget):
             return
         self._finalized = True
         self._render_timer.stop()
+        self.results.changed.disconnect(self.request_render)
+        if self._owns_results:
+            self.results.close()
         self._drag = None  # the window is going: no signals any more
         self._press = None
         self.interactor.gestures = None

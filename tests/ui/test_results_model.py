@@ -1,14 +1,15 @@
-"""What an edit makes stale, live cells during a drag, and the throttle of redraws."""
+"""What an edit makes stale (core.results_model: one rule for every view), live cells during
+a drag, and the throttle of redraws."""
 
 from __future__ import annotations
 
 import numpy as np
 from gui_helpers import OPERATION_PANEL
 
+from workbench.core.results_model import ResultsModel
 from workbench.core.scene import moved_control
 from workbench.io.geometry import load_layout_geometry
 from workbench.io.layout_file import load_layout
-from workbench.ui.results_state import ResultsState
 from workbench.ui.throttle import Throttle
 
 
@@ -24,7 +25,7 @@ def _state(results, bounds=True):
             original[part.id].mesh.placement)[:3, 3]
         return v.min(0) + shift, v.max(0) + shift
 
-    state = ResultsState(layout, part_bounds=part_bounds if bounds else None)
+    state = ResultsModel(layout, part_bounds=part_bounds if bounds else None)
     state.set_results(results, layout.copy())
     return layout, state
 
@@ -64,6 +65,26 @@ def test_a_live_cell_is_current_until_the_results_come(qapp, results):
     assert state.status("knob_speed", "50M") is None
     state.set_results(results)
     assert state.cell("knob_speed", "5F") is not live
+
+
+def test_the_3d_view_and_the_panels_agree_on_what_a_moved_part_made_stale(make_window,
+                                                                          results):
+    """One results model: after a knob is moved, the 3D view's markers, the table and the
+    tree say the same for every point (the view used to keep its own staleness rule, which
+    ignored moved parts)."""
+    window = make_window(OPERATION_PANEL)
+    window.show_results(results, window.layout.copy())
+    assert not window.state.any_stale
+    _move(window.layout, "knob_speed", [0.0, 0.0, 0.02])
+    assert window.state.any_stale
+    scene = window.viewport.scene
+    for point_id in window.layout.point_ids:
+        assert scene.status_of(point_id) == window.state.worst(point_id), point_id
+        for manikin_id in window.state.manikin_ids:
+            stale = window.state.is_stale(point_id, manikin_id)
+            assert (scene.cell(point_id, manikin_id) is None) == (
+                stale or window.state.cell(point_id, manikin_id) is None)
+    assert scene.status_of("knob_speed") is None  # grey: its result is no longer true
 
 
 def test_the_throttle_calls_at_once_then_once_at_the_end(qtbot):

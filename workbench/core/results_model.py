@@ -1,11 +1,16 @@
-"""The results shown for the current layout, and which of them an edit has made stale.
+"""The results shown for the current layout, held once, and which of them an edit has made
+stale: one rule for every view.
 
-The analysis results (``docs/results-format.md``) are not part of the model: they are a
-picture of the layout as it was when the analysis ran. Editing a point afterwards makes its
-cells stale; editing a manikin makes that manikin's cells stale. One :class:`ResultsState`
-per window answers "what does this cell say, and is it still true?" for every panel (the
-table, the tree, the details), so that they never disagree. The 3D scene keeps its own
-equivalent (``SceneView.cell``), since the render layer cannot import this one.
+The analysis results (``docs/results-format.md``) are not part of the layout: they are a
+picture of the layout as it was when the analysis ran. A :class:`ResultsModel` holds them for
+a layout and follows the layout's events: editing a point makes its cells stale, editing a
+manikin that manikin's cells, and moving, adding or removing a part the cells whose arms pass
+near it (:class:`~workbench.core.results.ArmSamples`) and the points on it. The table, the
+scene tree, the details panel, the 3D view and the reports all ask it "what does this cell
+say, and is it still true?", so they never disagree; a drag's live cell is set here once and
+every view hears of it through :attr:`ResultsModel.changed`.
+
+Pure: psygnal, numpy; no Qt, no VTK.
 """
 
 from __future__ import annotations
@@ -13,33 +18,33 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from PySide6.QtCore import QObject, Signal
+from psygnal import Signal
 
+from workbench.core.checks import SEVERITIES, worst_status
 from workbench.core.results import ArmSamples
 from workbench.core.scene import Layout, Part, connect_all, default_manikins, disconnect_all
-from workbench.render import colours
 
-__all__ = ["ResultsState"]
+__all__ = ["ResultsModel"]
 
 
-class ResultsState(QObject):
+class ResultsModel:
     """A results document for a layout, with staleness tracked from the layout's events.
 
     Parameters
     ----------
     layout : Layout
-    parent : QObject, optional
+    part_bounds : callable, optional
+        ``part -> (lo (3,), hi (3,))`` in metres, product frame, or None if unknown: with
+        it, a moved part makes stale only the cells whose arms pass near it; without it,
+        every point.
     """
 
-    #: The results were replaced, or some of them went stale.
+    #: The results were replaced, some of them went stale, or a live cell came or went.
     changed = Signal()
 
-    def __init__(self, layout: Layout, parent: QObject | None = None,
+    def __init__(self, layout: Layout,
                  part_bounds: Callable[[Part], tuple | None] | None = None) -> None:
-        super().__init__(parent)
         self._layout = layout
-        #: ``part -> (lo (3,), hi (3,))`` in metres, product frame, or None if unknown:
-        #: with it, a moved part makes stale only the cells whose arms pass near it.
         self.part_bounds = part_bounds
         self._parts_seen: dict[str, Part] = {p.id: p for p in layout.parts}
         self._stale_cells: set[tuple[str, str]] = set()
@@ -69,12 +74,9 @@ class ResultsState(QObject):
                                           (ev.part_changed, self._on_part_changed),
                                           (ev.part_removed, self._on_part_changed)))
 
-    def _disconnect(self) -> None:
-        disconnect_all(self._connections)
-
     def set_layout(self, layout: Layout, results: dict | None = None) -> None:
         """Follow another layout, with its results (or none)."""
-        self._disconnect()
+        disconnect_all(self._connections)
         self._layout = layout
         self._parts_seen = {p.id: p for p in layout.parts}
         self._connect()
@@ -82,11 +84,16 @@ class ResultsState(QObject):
 
     def close(self) -> None:
         """Stop following the layout."""
-        self._disconnect()
+        disconnect_all(self._connections)
 
     def _on_point_changed(self, point_id: str) -> None:
         if self._results is not None and point_id not in self._stale_points:
             self._stale_points.add(point_id)
+            self.changed.emit()
+
+    def _on_manikin_changed(self, manikin_id: str) -> None:
+        if self._results is not None and manikin_id not in self._stale_manikins:
+            self._stale_manikins.add(manikin_id)
             self.changed.emit()
 
     def _on_part_changed(self, part_id: str) -> None:
@@ -143,24 +150,21 @@ class ResultsState(QObject):
                      or p in stale_cells)
         return todo, len(todo) == len(ids)
 
-    def _on_manikin_changed(self, manikin_id: str) -> None:
-        if self._results is not None and manikin_id not in self._stale_manikins:
-            self._stale_manikins.add(manikin_id)
-            self.changed.emit()
-
     # -- the results --------------------------------------------------------------------
     @property
     def results(self) -> dict | None:
         """The results document, or None before an analysis."""
         return self._results
 
-    def set_results(self, results: dict | None, analysed: Layout | None = None) -> None:
-        """Replace the results (``None``: none).
+    def set_results(self, results, analysed: Layout | None = None) -> None:
+        """Replace the results (a results dict or an ``AnalysisResult``; ``None``: none).
 
-        ``analysed`` is the layout as the analysis saw it (the worker's copy): the points and
-        manikins that have been edited since it was taken are stale at once. Without it
-        nothing is stale.
+        ``analysed`` is the layout as the analysis saw it (the worker's copy): the points,
+        manikins and parts edited since it was taken are stale at once. Without it nothing
+        is stale.
         """
+        if results is not None and hasattr(results, "to_dict"):
+            results = results.to_dict()
         if results is not None and not isinstance(results, dict):
             raise ValueError(f"results: expected a results dict, got {type(results).__name__}")
         self._results = results
@@ -173,8 +177,7 @@ class ResultsState(QObject):
         self._stale_cells.clear()
         self._parts_seen = {p.id: p for p in self._layout.parts}
         if results is not None and analysed is not None:
-            # parts edited while the analysis ran
-            then = {p.id: p for p in analysed.parts}
+            then = {p.id: p for p in analysed.parts}  # parts edited while the analysis ran
             for pid in set(then) | set(self._parts_seen):
                 if then.get(pid) != self._parts_seen.get(pid):
                     self._mark_near_parts([then.get(pid), self._parts_seen.get(pid)])
@@ -188,8 +191,8 @@ class ResultsState(QObject):
 
     @property
     def manikin_ids(self) -> tuple[str, ...]:
-        """The manikins the results are laid out by: the layout's, or the default family
-        the analysis uses when the layout has none."""
+        """The manikins the results are laid out by: the layout's, or those of the results
+        (the default family the analysis uses when the layout has none)."""
         if self._layout.manikins:
             return self._layout.manikin_ids
         if self._results is not None:
@@ -223,6 +226,11 @@ class ResultsState(QObject):
             return live
         return self._cells.get((point_id, manikin_id))
 
+    def current_cell(self, point_id: str, manikin_id: str) -> dict | None:
+        """The cell as it is still true: :meth:`cell`, or None when stale."""
+        return None if self.is_stale(point_id, manikin_id) else self.cell(point_id,
+                                                                          manikin_id)
+
     def is_live(self, point_id: str, manikin_id: str) -> bool:
         live = self._live.get(point_id)
         return live is not None and live.get("manikin") == manikin_id
@@ -239,24 +247,26 @@ class ResultsState(QObject):
 
     def status(self, point_id: str, manikin_id: str) -> str | None:
         """``"ok"``, ``"warning"`` or ``"problem"``; None when there is no current result."""
-        cell = self.cell(point_id, manikin_id)
-        if cell is None or self.is_stale(point_id, manikin_id):
-            return None
-        return cell.get("status")
+        cell = self.current_cell(point_id, manikin_id)
+        return None if cell is None else cell.get("status")
 
     def worst(self, point_id: str) -> str | None:
         """The point's worst status over the manikins; None when any of them is unknown
-        (the point would otherwise look better than it may be)."""
+        (the point would otherwise look better than it may be). A point being dragged
+        shows its live cell's status: the one posture computed as it is now."""
+        live = self._live.get(point_id)
+        if live is not None:
+            return live.get("status")
         statuses = [self.status(point_id, m) for m in self.manikin_ids]
         if not statuses or any(s is None for s in statuses):
             return None
-        return colours.worst_status(statuses)
+        return worst_status(statuses)
 
     def summary(self) -> dict[str, int] | None:
         """Cells per status, over the current (non-stale) cells; None without results."""
         if self._results is None:
             return None
-        out = dict.fromkeys(colours.SEVERITY_ORDER, 0)
+        out = dict.fromkeys(SEVERITIES, 0)
         for p, m in self._cells:
             status = self.status(p, m)  # a live cell (a drag) counts as it is now
             if status in out:
