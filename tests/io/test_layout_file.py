@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import trimesh
 from jsonschema import Draft202012Validator
+from results_fixture import build_results
 from scipy.spatial.transform import Rotation
 
 from workbench.core import anthropometry as anthro
@@ -654,9 +655,8 @@ def test_saving_keeps_the_file_mode_and_writes_through_a_symlink(tmp_path, layou
 # Sessions
 # ---------------------------------------------------------------------------------------
 def test_sessions_round_trip_with_results_and_view(tmp_path, layout):
-    results = {"format": "ergonomics-workbench-results", "version": 1,
-               "cells": [{"point": "knob", "q_deg": [12.5, 0.1 + 0.2, -3e-5, 1e22],
-                          "ok": True, "note": None}]}
+    results = build_results()
+    results["cells"][0]["hands"][0]["swivel_deg"] = 0.1 + 0.2  # no rounding on the way
     view = {"camera": {"position": [1.0, -2.0, 1.5], "focal_point": [0, 0, 1]}, "selected": []}
     path = tmp_path / "sessions" / "s.json"
     path.parent.mkdir()
@@ -664,13 +664,33 @@ def test_sessions_round_trip_with_results_and_view(tmp_path, layout):
     save_session(session, path)
     loaded = load_session(path)
     assert loaded == session
-    assert loaded.results["cells"][0]["q_deg"][1] == 0.1 + 0.2
+    assert loaded.results["cells"][0]["hands"][0]["swivel_deg"] == 0.1 + 0.2
     doc = json.loads(path.read_text())
     assert doc["format"] == SESSION_FORMAT and doc["version"] == 1
     assert doc["layout"]["format"] == LAYOUT_FORMAT
     assert doc["layout"]["meshes"][0]["path"] == "../assets/panel.stl"  # from the session
     Draft202012Validator(SESSION_SCHEMA).validate(doc)
     assert Session(Layout()).view == {} and load_session(path).results is not None
+
+
+@pytest.mark.parametrize("breakage, named", [
+    (lambda r: r["cells"][1].pop("status"), r"cells\[1\] \(.*\)\.status: missing"),
+    (lambda r: r["cells"][0]["hands"][0]["q_deg"].update(elbow_flexion="40"),
+     r"cells\[0\] \(.*\)\.hands\[0\]\.q_deg\.elbow_flexion: "),
+])
+def test_a_session_with_broken_results_opens_its_layout_and_says_why(tmp_path, layout,
+                                                                     breakage, named):
+    """Results the format does not allow are not loaded, with a warning naming the field:
+    the layout opens (the analysis can make the results again) instead of a table, a
+    picture or a report failing on them later."""
+    results = build_results()
+    breakage(results)
+    path = tmp_path / "s.json"
+    save_session(Session(layout, results), path)
+    loaded = load_session(path)
+    assert loaded.layout == layout and loaded.results is None
+    assert any(re.search(r"^results: " + named, w) and "not loaded" in w
+               for w in loaded.layout.warnings), loaded.layout.warnings
 
 
 def test_session_problems_are_prefixed_with_layout(tmp_path):

@@ -16,11 +16,11 @@ from workbench.core.checks import rula_action
 from workbench.io import report_csv
 from workbench.io.report_csv import (
     FIXED_COLUMNS,
-    check_results,
     csv_columns,
     read_results_csv,
     write_results_csv,
 )
+from workbench.io.results_file import check_results
 
 RULA_KEYS = ("upper_arm", "lower_arm", "wrist", "wrist_twist", "posture_score_a", "muscle_use",
              "force_load", "arm_wrist_score")

@@ -114,6 +114,7 @@ from workbench.io.layout_schema import (
     anthropometry_file_keys,
 )
 from workbench.io.meshes import MeshError, file_sha256
+from workbench.io.results_file import check_results
 
 __all__ = [
     "LAYOUT_FORMAT",
@@ -1287,7 +1288,26 @@ def _build(kind: str, doc: dict[str, Any], base_dir: Path, report: _Report, chec
                                   ("layout",))
     if report.problems or layout is None:
         return kind, None, report
-    return kind, Session(layout, _plain(doc.get("results")), _plain(doc.get("view", {}))), report
+    results = _session_results(_plain(doc.get("results")), report)
+    layout.warnings = tuple(report.warnings)  # with the results' own, if any
+    return kind, Session(layout, results, _plain(doc.get("view", {}))), report
+
+
+def _session_results(results: dict | None, report: _Report) -> dict | None:
+    """A session's results as the format has them (``io.results_file.check_results``), or
+    None with a warning naming the first wrong field: the layout still opens, and the
+    analysis can make the results again, where a broken document would fail later in a
+    table, a picture or a report."""
+    if results is None:
+        return None
+    try:
+        check_results(results)
+    except ValueError as exc:
+        problem = str(exc).removeprefix("results: ")
+        report.warn(("results",), f"{problem}; the results were not loaded (run the analysis "
+                    "again)")
+        return None
+    return results
 
 
 # ---------------------------------------------------------------------------------------

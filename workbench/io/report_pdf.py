@@ -76,10 +76,10 @@ from reportlab.platypus import (
 )
 
 from workbench.core.arm import JOINT_NAMES
-from workbench.core.checks import rula_action, setting_meaning
+from workbench.core.checks import SEVERITIES, rula_action, setting_meaning
 from workbench.core.transforms import is_number
 from workbench.io.atomic import write_atomic
-from workbench.io.report_csv import SEVERITIES, check_results
+from workbench.io.results_file import check_results
 
 __all__ = ["MAX_IMAGE_PX", "STATUS_RGB", "STATUS_WORDS", "write_report_pdf"]
 
@@ -954,7 +954,7 @@ def write_report_pdf(results: dict, path: os.PathLike | str,
     ----------
     results
         A results document (``docs/results-format.md``); checked by
-        :func:`workbench.io.report_csv.check_results`.
+        :func:`workbench.io.results_file.check_results`.
     path
         The PDF file; replaced atomically, so a failed write leaves an old file intact.
     images

@@ -1,0 +1,316 @@
+"""The results document (``docs/results-format.md``) checked at the boundary: once, where a
+document comes in (a session file, a report's input), naming the first field that is wrong.
+
+The one validator of the format, for the CSV and PDF writers (:mod:`workbench.io.report_csv`,
+:mod:`workbench.io.report_pdf`) and the session reader (:mod:`workbench.io.layout_file`).
+No Qt and no VTK here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from workbench.core.arm import JOINT_NAMES
+from workbench.core.checks import SEVERITIES
+from workbench.core.results import RESULTS_FORMAT, RESULTS_VERSION
+from workbench.core.transforms import is_number
+
+__all__ = [
+    "FORMAT",
+    "POSITIONS",
+    "RULA_KNOWN",
+    "SUPPORTED_VERSIONS",
+    "check_results",
+    "is_stub",
+]
+
+#: The ``format`` field of a results document (the analysis writes it: one fact).
+FORMAT = RESULTS_FORMAT
+#: Versions of the document the readers and writers here take.
+SUPPORTED_VERSIONS = (RESULTS_VERSION,)
+_HANDS = ("right", "left")
+_STUB_HAND = "none"  # the "hand" of a cell that could not be evaluated
+_CHOSEN_HANDS = ("right", "left", "both", "either")
+POSITIONS = ("shoulder", "elbow", "wrist", "grasp")
+#: The integer RULA scores every hand carries (McAtamney & Corlett 1993, table A and the
+#: arm-and-wrist score); ``muscle_use`` and ``force_load`` may be absent (taken as 0).
+_RULA_SCORES = ("upper_arm", "lower_arm", "wrist", "wrist_twist", "posture_score_a",
+                "arm_wrist_score")
+_RULA_OPTIONAL = ("muscle_use", "force_load")
+RULA_KNOWN = _RULA_SCORES[:-1] + _RULA_OPTIONAL + _RULA_SCORES[-1:]
+
+
+# ---------------------------------------------------------------------------------------------
+# Checking the document at the boundary
+
+
+def _bad(where: str, problem: str) -> ValueError:
+    return ValueError(f"results: {where}: {problem}")
+
+
+def _get(obj: Mapping, key: str, where: str) -> Any:
+    if key not in obj:
+        raise _bad(f"{where}.{key}" if where else key, "missing")
+    return obj[key]
+
+
+def _number(obj: Mapping, key: str, where: str, *, nullable: bool = False,
+            required: bool = True) -> None:
+    name = f"{where}.{key}" if where else key
+    if key not in obj:
+        if required:
+            raise _bad(name, "missing")
+        return
+    value = obj[key]
+    if value is None and nullable:
+        return
+    if not is_number(value) or not math.isfinite(value):
+        raise _bad(name, f"expected a finite number, got {value!r}")
+
+
+def _integer(obj: Mapping, key: str, where: str, *, required: bool = True) -> None:
+    name = f"{where}.{key}"
+    if key not in obj:
+        if required:
+            raise _bad(name, "missing")
+        return
+    value = obj[key]
+    if not (isinstance(value, int) and not isinstance(value, bool)):
+        raise _bad(name, f"expected an integer, got {value!r}")
+
+
+def _string(obj: Mapping, key: str, where: str, *, nullable: bool = False,
+            required: bool = True, choices: Iterable[str] | None = None) -> None:
+    name = f"{where}.{key}" if where else key
+    if key not in obj:
+        if required:
+            raise _bad(name, "missing")
+        return
+    value = obj[key]
+    if value is None and nullable:
+        return
+    if not isinstance(value, str):
+        raise _bad(name, f"expected a string, got {value!r}")
+    if choices is not None and value not in choices:
+        raise _bad(name, f"expected one of {', '.join(choices)}, got {value!r}")
+
+
+def _mapping(obj: Mapping, key: str, where: str, *, nullable: bool = False) -> Mapping | None:
+    name = f"{where}.{key}" if where else key
+    value = _get(obj, key, where)
+    if value is None and nullable:
+        return None
+    if not isinstance(value, Mapping):
+        raise _bad(name, f"expected an object, got {type(value).__name__}")
+    return value
+
+
+def _sequence(obj: Mapping, key: str, where: str) -> list:
+    name = f"{where}.{key}" if where else key
+    value = _get(obj, key, where)
+    if not isinstance(value, list | tuple):
+        raise _bad(name, f"expected a list, got {type(value).__name__}")
+    return list(value)
+
+
+def _vec3(obj: Mapping, key: str, where: str) -> None:
+    value = _get(obj, key, where)
+    if (not isinstance(value, list | tuple) or len(value) != 3
+            or not all(is_number(v) and math.isfinite(v) for v in value)):
+        raise _bad(f"{where}.{key}", f"expected [x, y, z] in mm, got {value!r}")
+
+
+def is_stub(hand: Mapping) -> bool:
+    """A hand the analysis could not evaluate: only its findings say why."""
+    return hand.get("hand") == _STUB_HAND
+
+
+def _check_findings(hand: Mapping, where: str) -> None:
+    for i, finding in enumerate(_sequence(hand, "findings", where)):
+        fw = f"{where}.findings[{i}]"
+        if not isinstance(finding, Mapping):
+            raise _bad(fw, "expected an object")
+        _string(finding, "code", fw)
+        _string(finding, "severity", fw, choices=SEVERITIES)
+        _string(finding, "reason", fw)
+
+
+def _check_hand(hand: Mapping, where: str) -> None:
+    if not isinstance(hand, Mapping):
+        raise _bad(where, "expected an object")
+    _string(hand, "hand", where, choices=(*_HANDS, _STUB_HAND))
+    if is_stub(hand):
+        _check_findings(hand, where)
+        return
+    if not isinstance(_get(hand, "converged", where), bool):
+        raise _bad(f"{where}.converged", f"expected true or false, got {hand['converged']!r}")
+    q = _mapping(hand, "q_deg", where)
+    limits = _mapping(hand, "limits_deg", where)
+    for joint in JOINT_NAMES:
+        _number(q, joint, f"{where}.q_deg")
+        pair = _get(limits, joint, f"{where}.limits_deg")
+        if (not isinstance(pair, list | tuple) or len(pair) != 2
+                or not all(is_number(v) and math.isfinite(v) for v in pair)
+                or not pair[0] < pair[1]):
+            raise _bad(f"{where}.limits_deg.{joint}",
+                       f"expected [lower, upper] with lower < upper, got {pair!r}")
+    for point in POSITIONS:
+        _vec3(hand, f"{point}_mm", where)
+    _number(hand, "swivel_deg", where)
+    _number(hand, "shortfall_mm", where)
+    _number(hand, "position_error_mm", where, required=False)
+    _number(hand, "orientation_error_deg", where, required=False)
+
+    rula = _mapping(hand, "rula", where)
+    for key in _RULA_SCORES:
+        _integer(rula, key, f"{where}.rula")
+    for key in _RULA_OPTIONAL:
+        _integer(rula, key, f"{where}.rula", required=False)
+    for key, value in rula.items():
+        if key not in RULA_KNOWN and value is not None and not is_number(value):
+            raise _bad(f"{where}.rula.{key}", f"expected a number, got {value!r}")
+
+    clearance = _mapping(hand, "clearance", where, nullable=True)
+    if clearance is not None:
+        cw = f"{where}.clearance"
+        _number(clearance, "min_clearance_mm", cw, nullable=True)
+        _string(clearance, "nearest_part", cw, nullable=True)
+        _string(clearance, "segment", cw, nullable=True, required=False)
+        hit = _sequence(clearance, "parts_hit", cw)
+        if not all(isinstance(p, str) for p in hit):
+            raise _bad(f"{cw}.parts_hit", f"expected part names, got {hit!r}")
+
+    resolved = _mapping(hand, "resolved", where, nullable=True)
+    if resolved is not None:
+        rw = f"{where}.resolved"
+        if not isinstance(_get(resolved, "found", rw), bool):
+            raise _bad(f"{rw}.found", f"expected true or false, got {resolved['found']!r}")
+        if resolved["found"]:
+            rq = _mapping(resolved, "q_deg", rw)
+            for joint in JOINT_NAMES:
+                _number(rq, joint, f"{rw}.q_deg")
+            _number(resolved, "swivel_change_deg", rw)
+        else:
+            _number(resolved, "swivel_change_deg", rw, nullable=True, required=False)
+        for key in ("spin_change_deg", "max_joint_change_deg", "min_clearance_mm"):
+            _number(resolved, key, rw, nullable=True, required=False)
+        _string(resolved, "reason", rw, nullable=True, required=False)
+    _check_findings(hand, where)
+
+
+def check_results(results: Mapping) -> None:
+    """Check a results document against ``docs/results-format.md``, once, at the boundary.
+
+    Raises
+    ------
+    ValueError
+        Naming the first field that is missing or wrong, as a path into the document
+        (``cells[3] (knob_1 x 5F).hands[0].q_deg.elbow_flexion: missing``).
+
+    Notes
+    -----
+    Required: everything the format's example shows, except ``layout_file`` and
+    ``resolved`` (null allowed), ``clearance`` (null: no parts to clear), the manikins' and
+    points' descriptive fields, ``choice_reason``, ``position_error_mm`` /
+    ``orientation_error_deg``, RULA's ``muscle_use`` / ``force_load`` and the ``summary``.
+    A ``summary``, when present, must equal the counts of the cells' statuses. A cell may
+    have no ``hands`` only if its status is ``problem`` (the point could not be evaluated);
+    a ``both`` cell has two hands, another one, of the chosen side.
+    """
+    if not isinstance(results, Mapping):
+        raise ValueError(f"results: expected a JSON object (dict), got {type(results).__name__}")
+    fmt = _get(results, "format", "")
+    if fmt != FORMAT:
+        raise _bad("format", f"expected {FORMAT!r}, got {fmt!r}")
+    version = _get(results, "version", "")
+    if version not in SUPPORTED_VERSIONS or isinstance(version, bool):
+        raise _bad("version", f"version {version!r} is not supported (this workbench reads "
+                   f"{', '.join(map(str, SUPPORTED_VERSIONS))})")
+    _string(results, "layout", "")
+    _string(results, "layout_file", "", nullable=True, required=False)
+    _string(results, "created", "")
+    _string(results, "workbench_version", "")
+    settings = _mapping(results, "settings", "")
+    for key, value in settings.items():
+        if not (value is None or isinstance(value, str | bool) or is_number(value)):
+            raise _bad(f"settings.{key}", f"expected a number or a string, got {value!r}")
+
+    manikin_ids: list[str] = []
+    for i, manikin in enumerate(_sequence(results, "manikins", "")):
+        where = f"manikins[{i}]"
+        if not isinstance(manikin, Mapping):
+            raise _bad(where, "expected an object")
+        _string(manikin, "id", where)
+        _string(manikin, "label", where)
+        _string(manikin, "posture", where, required=False, nullable=True)
+        for key in ("stature_mm", "upper_arm_mm", "forearm_mm", "hand_length_mm"):
+            _number(manikin, key, where, required=False, nullable=True)
+        if manikin["id"] in manikin_ids:
+            raise _bad(f"{where}.id", f"duplicate manikin id {manikin['id']!r}")
+        manikin_ids.append(manikin["id"])
+    if not manikin_ids:
+        raise _bad("manikins", "no manikins")
+
+    point_ids: list[str] = []
+    for i, point in enumerate(_sequence(results, "points", "")):
+        where = f"points[{i}]"
+        if not isinstance(point, Mapping):
+            raise _bad(where, "expected an object")
+        _string(point, "id", where)
+        _string(point, "label", where)
+        for key in ("primitive", "grasp_mode", "hand", "part"):
+            _string(point, key, where, required=False, nullable=True)
+        if point.get("position_mm") is not None:
+            _vec3(point, "position_mm", where)
+        if point["id"] in point_ids:
+            raise _bad(f"{where}.id", f"duplicate point id {point['id']!r}")
+        point_ids.append(point["id"])
+
+    seen: set[tuple[str, str]] = set()
+    counts = dict.fromkeys(SEVERITIES, 0)
+    for i, cell in enumerate(_sequence(results, "cells", "")):
+        where = f"cells[{i}]"
+        if not isinstance(cell, Mapping):
+            raise _bad(where, "expected an object")
+        _string(cell, "point", where)
+        _string(cell, "manikin", where)
+        if cell["point"] not in point_ids:
+            raise _bad(f"{where}.point", f"{cell['point']!r} is not one of the points")
+        if cell["manikin"] not in manikin_ids:
+            raise _bad(f"{where}.manikin", f"{cell['manikin']!r} is not one of the manikins")
+        key = (cell["point"], cell["manikin"])
+        if key in seen:
+            raise _bad(where, f"a second cell for point {key[0]!r} and manikin {key[1]!r}")
+        seen.add(key)
+        where = f"cells[{i}] ({key[0]} x {key[1]})"
+        _string(cell, "status", where, choices=SEVERITIES)
+        _string(cell, "reason", where, nullable=True)
+        _string(cell, "chosen_hand", where, choices=_CHOSEN_HANDS)
+        _string(cell, "choice_reason", where, nullable=True, required=False)
+        counts[cell["status"]] += 1
+        hands = _sequence(cell, "hands", where)
+        for j, hand in enumerate(hands):
+            _check_hand(hand, f"{where}.hands[{j}]")
+        sides = [h["hand"] for h in hands if not is_stub(h)]
+        if not sides:  # not evaluated: the findings (or the reason) say why
+            if cell["status"] != "problem":
+                raise _bad(f"{where}.hands", "no hand was evaluated, but the cell's status is "
+                           f"{cell['status']!r}, not 'problem'")
+        elif cell["chosen_hand"] == "both":
+            if sorted(sides) != ["left", "right"]:
+                raise _bad(f"{where}.hands", f"a 'both' cell needs a right and a left hand, "
+                           f"got {sides}")
+        elif sides != [cell["chosen_hand"]]:
+            raise _bad(f"{where}.hands", f"expected the {cell['chosen_hand']} hand only, "
+                       f"got {sides}")
+
+    summary = results.get("summary")
+    if summary is not None:
+        if not isinstance(summary, Mapping):
+            raise _bad("summary", "expected an object")
+        for status in SEVERITIES:
+            if summary.get(status, 0) != counts[status]:
+                raise _bad(f"summary.{status}", f"{summary.get(status)!r} disagrees with the "
+                           f"cells ({counts[status]} {status})")
