@@ -82,9 +82,15 @@ def test_sessions_are_validated_too(capsys, good, tmp_path):
     from workbench.io.layout_file import load_layout
 
     session = tmp_path / "s.json"
-    save_session(Session(load_layout(good), {"cells": []}, {"zoom": 1.5}), session)
+    save_session(Session(load_layout(good), None, {"zoom": 1.5}), session)
     code, out, _ = run(capsys, session)
     assert code == 0 and out == [f"{session}: ok (session: 2 parts, 1 points, 3 manikins)"]
+    # Results the format does not allow: the layout is fine, the results are said to be not
+    save_session(Session(load_layout(good), {"cells": []}, {"zoom": 1.5}), session)
+    code, out, _ = run(capsys, session)
+    assert code == 0 and out[0].startswith(f"{session}: warning: results: ")
+    assert "the results were not loaded" in out[0]
+    assert run(capsys, "--strict", session)[0] == 2
 
 
 def test_mesh_checks_and_warnings(capsys, good, tmp_path):
