@@ -34,6 +34,8 @@ from workbench.core.scene import (
     Task,
     default_manikins,
 )
+from workbench.io import _layout_base as layout_base
+from workbench.io import _layout_migrations as layout_migrations
 from workbench.io import layout_file as lf
 from workbench.io.layout_file import (
     LAYOUT_FORMAT,
@@ -725,8 +727,8 @@ def test_session_fields_are_checked():
 @pytest.fixture
 def registry(monkeypatch):
     """An empty migration registry, restored after the test."""
-    monkeypatch.setattr(lf, "_MIGRATIONS", {})
-    return lf._MIGRATIONS
+    monkeypatch.setattr(layout_migrations, "_MIGRATIONS", {})
+    return layout_migrations._MIGRATIONS
 
 
 def test_an_older_version_is_migrated_on_load(tmp_path, registry, meshes):
@@ -753,7 +755,7 @@ def test_an_older_version_is_migrated_on_load(tmp_path, registry, meshes):
 
 
 def test_migrations_chain_one_version_at_a_time(registry, monkeypatch):
-    monkeypatch.setitem(lf._CURRENT, "layout", 3)
+    monkeypatch.setitem(layout_base._CURRENT, "layout", 3)
     steps = []
     for v in (1, 2):
         @migration("layout", v)
@@ -772,7 +774,7 @@ def test_migrations_chain_one_version_at_a_time(registry, monkeypatch):
 
 
 def test_broken_migrations_give_clean_messages(registry, monkeypatch, tmp_path):
-    monkeypatch.setitem(lf._CURRENT, "layout", 3)
+    monkeypatch.setitem(layout_base._CURRENT, "layout", 3)
 
     @migration("layout", 1)
     def _bad_version(doc):
@@ -907,16 +909,27 @@ def test_mutated_documents_never_crash_the_reader(tmp_path, layout):
 # ---------------------------------------------------------------------------------------
 # Limits: refused early, by field and limit; whatever loads saves, whatever saves loads
 # ---------------------------------------------------------------------------------------
+def _patch_everywhere(monkeypatch, name: str, value) -> None:
+    """Set ``name`` in every module of the layout-file reader that has it (each imports the
+    names it uses)."""
+    from workbench.io import _layout_checks, _layout_json, _layout_reader, _layout_writer
+
+    for module in (lf, layout_base, _layout_checks, _layout_json, _layout_reader,
+                   _layout_writer):
+        if hasattr(module, name):
+            monkeypatch.setattr(module, name, value)
+
+
 def _forbid(monkeypatch, name: str) -> None:
     def expensive(*args, **kwargs):
         raise AssertionError(f"{name} ran on a file that the limits refuse")
 
-    monkeypatch.setattr(lf, name, expensive)
+    _patch_everywhere(monkeypatch, name, expensive)
 
 
 def test_a_file_over_the_size_limit_is_refused_unparsed(tmp_path, monkeypatch):
     path = write_json(tmp_path / "big.json", good_doc())
-    monkeypatch.setattr(lf, "MAX_FILE_BYTES", path.stat().st_size - 1)
+    _patch_everywhere(monkeypatch, "MAX_FILE_BYTES", path.stat().st_size - 1)
     _forbid(monkeypatch, "_parse")
     assert check_file(path).problems == (
         f"is too large for a layout or session file ({path.stat().st_size} bytes; the limit "
@@ -1062,7 +1075,7 @@ def test_saving_refuses_what_loading_would_and_names_it(tmp_path, layout, saved,
 
 def test_a_file_that_would_be_too_large_is_not_written(tmp_path, layout, saved, monkeypatch):
     path, before, files = saved
-    monkeypatch.setattr(lf, "MAX_FILE_BYTES", 1000)
+    _patch_everywhere(monkeypatch, "MAX_FILE_BYTES", 1000)
     with pytest.raises(LayoutFileError, match=r"cannot be saved: it would be \d+ bytes, more "
                                               r"than a session file may be \(1000,"):
         save_session(Session(layout, {"big": "x" * 2000}), path)
