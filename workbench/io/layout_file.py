@@ -62,8 +62,8 @@ Limits: bad input gets a message, never a traceback or a hang
 The parts, one job each: :mod:`workbench.io._layout_base` (kinds, versions, the problem
 list), :mod:`~workbench.io._layout_json` (exact numbers, safe JSON in and out),
 :mod:`~workbench.io._layout_migrations`, :mod:`~workbench.io._layout_checks` (passes 0 and
-1), :mod:`~workbench.io._layout_reader` (pass 2 and the model), :mod:`~workbench.io.
-_layout_writer`; this module is the public API.
+1), :mod:`~workbench.io._layout_reader` (pass 2 and the model) and
+:mod:`~workbench.io._layout_writer`; this module is the public API.
 
 No Qt and no VTK here.
 """
