@@ -130,10 +130,10 @@ def _old_decimate(part):
 def _quadric_decimate(part):
     """What ``decimate`` did before clustering: fast-simplification in a child on the full
     part, pymeshlab finishing where it stops short."""
-    from workbench.io import meshes
+    from workbench.io import meshes, simplify
 
-    vertices, faces = meshes._quadric_decimate(part.vertices, part.faces, TARGET, 600.0,
-                                               meshes.MeshError)
+    vertices, faces = simplify._quadric_decimate(part.vertices, part.faces, TARGET, 600.0,
+                                                 meshes.MeshError)
     return meshes.MeshPart(part.name, vertices, faces, part.colour)
 
 
@@ -205,10 +205,10 @@ def _say(*what) -> None:
 
 
 def _recording_fast_simplify(record: dict):
-    """``meshes._fast_simplify`` wrapped to record its time and the faces it reached."""
-    from workbench.io import meshes
+    """``simplify._fast_simplify`` wrapped to record its time and the faces it reached."""
+    from workbench.io import simplify
 
-    inner = meshes._fast_simplify
+    inner = simplify._fast_simplify
 
     def wrapped(*args, **kwargs):
         t0 = time.perf_counter()
@@ -237,16 +237,16 @@ def _product(name, stl, run_old: bool, postures: int = POSTURES):
     reference = _clearances(full_world, postures)
     rows["near"] = int(np.sum(reference < 0.1))
     rows["postures"] = len(postures)
-    from workbench.io import meshes
+    from workbench.io import simplify
 
     for key, fn in methods:
         _say(name, key, "decimating")
         fast = {}
-        inner, meshes._fast_simplify = _recording_fast_simplify(fast)
+        inner, simplify._fast_simplify = _recording_fast_simplify(fast)
         try:
             small, dec_s, dec_stall = _timed(fn, full)
         finally:
-            meshes._fast_simplify = inner
+            simplify._fast_simplify = inner
         _say(name, key, f"decimated in {dec_s:.1f} s; BVH, clearances, deviation")
         world, bvh_s, bvh_stall = _timed(_world, small)
         answers = _clearances(world, postures)

@@ -169,8 +169,10 @@ def test_the_arms_clearance_to_the_decimated_panel_matches_the_full_panel(panel)
 
 
 def test_a_missing_decimator_is_named(knob, monkeypatch):
-    real = meshes.importlib.util.find_spec
-    monkeypatch.setattr(meshes.importlib.util, "find_spec",
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a, **k: None if name == "fast_simplification"
                         else real(name, *a, **k))
     with pytest.raises(MeshError, match=r"g1000_inner_knob_std.*pip install fast-simplification"):

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from mesh_measures import enclosed_volume, is_closed, surface_area
 
-from workbench.io import _loader_runner, meshes
+from workbench.io import _loader_runner, _mesh_backends, meshes
 from workbench.io import _mesh_clean as clean
 from workbench.io import _mesh_sniff as sniff
 from workbench.io.meshes import (
@@ -199,7 +199,7 @@ def test_every_suffix_has_a_format_name_and_a_loader():
     assert list(SUPPORTED_SUFFIXES) == list(meshes.MESH_FORMATS)
     for suffix, fmt in meshes.MESH_FORMATS.items():
         assert fmt.name and SUPPORTED_SUFFIXES[suffix] == fmt.backend, suffix
-        assert fmt.backend in meshes._LOADERS, suffix
+        assert fmt.backend in _mesh_backends._LOADERS, suffix
 
 
 def test_ascii_stl_is_millimetres_by_default():
@@ -642,7 +642,7 @@ def test_step_that_crashes_opencascade_is_an_error_and_the_process_lives(tmp_pat
     # One changed letter: OpenCASCADE segfaults on the unknown entity type. The reader's
     # vocabulary would refuse it first (below); without one (a platform where its
     # libraries are not found), the crash is still only an error.
-    monkeypatch.setattr(meshes, "_step_vocabulary", lambda: None)
+    monkeypatch.setattr(_mesh_backends, "_step_vocabulary", lambda: None)
     path = _bottle_with(tmp_path, "vec7or.step", b"#716 = VECTOR(", b"#716 = VEC7OR(")
     with pytest.raises(MeshError, match=r"vec7or\.step: the OpenCASCADE STEP reader crashed \(SIG"):
         load_mesh(path)
@@ -663,14 +663,14 @@ def test_step_with_a_misspelt_entity_type_is_refused_not_read_in_part(tmp_path, 
     with pytest.raises(MeshError, match=r"misspelt\.step: .*type '" + new[2:-1].decode()
                        + "', which the STEP reader does not know"):
         load_mesh(path)
-    monkeypatch.setattr(meshes, "_step_vocabulary", lambda: None)
+    monkeypatch.setattr(_mesh_backends, "_step_vocabulary", lambda: None)
     whole, part = load_mesh(BOTTLE_STEP), load_mesh(path)  # what the check prevents
     assert sum(map(len, (p.faces for p in part.parts))) < sum(
         map(len, (p.faces for p in whole.parts)))
 
 
 def test_the_step_readers_vocabulary_knows_every_type_of_the_shipped_steps():
-    vocabulary = meshes._step_vocabulary()
+    vocabulary = _mesh_backends._step_vocabulary()
     assert vocabulary is not None  # the test machines are Linux, with cascadio's libraries
     for path in [*sorted(DATA.glob("*.step")), BOTTLE_STEP]:
         assert sniff.check_step(path, vocabulary) is None, path
