@@ -1,0 +1,281 @@
+"""The arm(s) of a cell drawn in the 3D view: the posture the results have, the hands of a
+stage, the faint body sketch, and the camera that shows them. A part of
+:class:`~workbench.render.scene_view.SceneView` (a mixin: it reads the view's renderer,
+layout, results and actor groups)."""
+
+from __future__ import annotations
+
+import logging
+from functools import lru_cache
+
+import numpy as np
+from vtkmodules.vtkCommonDataModel import vtkPolyData
+from vtkmodules.vtkFiltersSources import vtkSuperquadricSource
+from vtkmodules.vtkRenderingCore import (
+    vtkActor,
+    vtkProp,
+)
+
+from workbench.core import grasps
+from workbench.core.arm import JOINT_NAMES, Arm
+from workbench.core.kinematics import forward
+from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
+from workbench.core.scene import (
+    InteractionPoint,
+    ManikinPlacement,
+)
+from workbench.render import actors, cameras, colours
+
+#: The body sketch drawn with a posture is context: faint, so that it never hides the arm.
+BODY_OPACITY = 0.3
+
+
+@lru_cache(maxsize=64)
+def _arm_for(anthropometry, side: str, mode: str, size_m: float) -> Arm:
+    """The arm a posture is drawn with (its hand frame), made once per manikin and grasp:
+    a drag redraws the posture at every mouse move."""
+    return Arm.from_anthropometry(anthropometry, side, mode, size_m)
+
+
+def _mm_to_m(v) -> np.ndarray | None:
+    return None if v is None else np.asarray(v, dtype=float) / 1000.0
+
+
+def _rounded_box(centre, rotation, size) -> vtkActor:
+    """A translucent rounded box (a superquadric) for the torso."""
+    sq = vtkSuperquadricSource()
+    sq.SetAxisOfSymmetry(2)  # z: then Scale is (x, y, z) as given
+    sq.SetToroidal(0)
+    sq.SetThetaRoundness(0.35)
+    sq.SetPhiRoundness(0.35)
+    sq.SetThetaResolution(32)
+    sq.SetPhiResolution(24)
+    sq.SetSize(1.0)
+    sq.SetScale(float(size[0]) / 2.0, float(size[1]) / 2.0, float(size[2]) / 2.0)
+    sq.Update()
+    poly = vtkPolyData()
+    poly.ShallowCopy(sq.GetOutput())
+    t = np.eye(4)
+    t[:3, :3] = rotation
+    t[:3, 3] = centre
+    return actors._actor(actors._transformed(poly, t), colours.BODY_RGB, BODY_OPACITY)
+
+
+def marker_anchor(primitive) -> tuple[np.ndarray, float]:
+    """Where a control's status marker stands: ``(base point, height above it)``.
+
+    The marker is a pin standing up (+z) from the top of the control, so that it neither
+    hides the control in a front or side view nor disappears inside the part: its base is
+    the primitive's centre (a push point's contact) and its height the primitive's extent
+    above that centre.
+    """
+    if isinstance(primitive, PushPoint):
+        return np.asarray(primitive.position, dtype=float), 0.0
+    if isinstance(primitive, Sphere):
+        return np.asarray(primitive.centre, dtype=float), float(primitive.radius)
+    if isinstance(primitive, Cylinder | Rod):
+        a = np.asarray(primitive.axis, dtype=float)
+        # the top of a cylinder: half its length along the axis' z, its radius across
+        up = 0.5 * primitive.length * abs(a[2]) + primitive.radius * np.sqrt(max(0.0, 1 - a[2]
+                                                                                 ** 2))
+        return np.asarray(primitive.centre, dtype=float), float(up)
+    if isinstance(primitive, Box):
+        r = np.asarray(primitive.rotation, dtype=float)
+        up = 0.5 * float(np.sum(np.abs(r[2, :]) * np.asarray(primitive.size)))
+        return np.asarray(primitive.centre, dtype=float), up
+    raise ValueError(f"primitive: unknown type {type(primitive).__name__}")
+
+
+log = logging.getLogger(__name__)
+
+
+class ScenePostures:
+    """The postures drawn, mixed into ``SceneView`` (see the module)."""
+
+    # -- postures ---------------------------------------------------------------------------
+    def clear_posture(self) -> None:
+        """Take the shown posture away."""
+        self._posture = None
+        self._posture_points = None
+        self._posture_meta = {}
+        self._remove_group(("posture",))
+
+    def show_posture(self, point_id: str, manikin_id: str, side: str | None = None) -> None:
+        """Draw the manikin's arm(s) as the results have them at the point.
+
+        The arm(s) the cell used (``side`` to pick one of a two-handed cell), the hand closed
+        as its grasp mode holds, a small triad at the grasp frame, a faint sketch of the
+        body for orientation, and, when the control is out of reach, a line in the status
+        colour from the hand's grasp point to the control. Replaces any posture shown.
+
+        Raises
+        ------
+        KeyError
+            If the layout has no such point or manikin, or the results no such cell.
+        """
+        cell = self.cell(point_id, manikin_id)
+        if cell is None:
+            raise KeyError(f"no (current) results for point {point_id!r} and manikin "
+                           f"{manikin_id!r}: call set_results first")
+        hands = [h for h in cell.get("hands", []) if "elbow_mm" in h]
+        if side is not None:
+            hands = [h for h in hands if h["hand"] == side]
+        self.show_hands(point_id, manikin_id, hands, cell.get("status"))
+        self._posture = (point_id, manikin_id, side)
+
+    def show_hands(self, point_id: str, manikin_id: str, hands: list[dict],
+                   status: str | None) -> None:
+        """Draw arms given as results hand dicts (``shoulder_mm``, ``elbow_mm``, ``wrist_mm``,
+        ``grasp_mm``, ``q_deg``, ``hand``): a cell's posture, one stage of the algorithm
+        (``core.stages.stage_postures``) or a live posture during a drag. Replaces any
+        posture shown; the colour of an out-of-reach line follows ``status``."""
+        point = self.layout.point(point_id)
+        manikin = self.layout.manikin(manikin_id)
+        self._posture = (point_id, manikin_id, None)
+        props: list[vtkProp] = []
+        pts = []
+        for h in hands:
+            arm_props, arm_pts = self._arm_props(point, manikin, h, status)
+            props += arm_props
+            pts += arm_pts
+        used = {h["hand"] for h in hands}
+        body_key = (manikin, frozenset(used))
+        body_props = self._body_cache.get(body_key)
+        if body_props is None:  # the same sketch for every posture of this manikin
+            if len(self._body_cache) >= 8:
+                self._body_cache.clear()
+            body_props = self._body_cache[body_key] = self._body_props(manikin, used)
+        props += body_props
+        pts.append(manikin.shoulder2world("right")[:3, 3])
+        pts.append(manikin.shoulder2world("left")[:3, 3])
+        self._set_group(("posture",), props)
+        self._posture_points = np.array(pts) if pts else None
+        body = manikin.body2world()
+        self._posture_meta = {
+            "forward": body[:3, 1], "point": point_id, "manikin": manikin_id,
+            "arms": [(h["hand"], _mm_to_m(h["shoulder_mm"]), _mm_to_m(h["elbow_mm"]),
+                      _mm_to_m(h["wrist_mm"]), _mm_to_m(h["grasp_mm"])) for h in hands],
+            "lateral": {s: body[:3, 0] * (1.0 if s == "right" else -1.0)
+                        for s in ("right", "left")},
+            "body_polys": [p.GetMapper().GetInput() for p in body_props],
+            # the head and the shoulders are framed too: a person, not a floating arm
+            "context": self._upper_body_points(manikin),
+        }
+
+    def _arm_props(self, point: InteractionPoint, manikin: ManikinPlacement, hand: dict,
+                   status: str | None):
+        side = hand["hand"]
+        s = _mm_to_m(hand["shoulder_mm"])
+        e = _mm_to_m(hand["elbow_mm"])
+        w = _mm_to_m(hand["wrist_mm"])
+        g = _mm_to_m(hand["grasp_mm"])
+        a = manikin.anthropometry
+        try:
+            hg = point.grasp(side)
+            mode = hg.grasp_mode
+            arm = _arm_for(a, side, mode, grasps.grasp_size_m(hg.primitive, mode))
+            q = np.radians([hand["q_deg"][n] for n in JOINT_NAMES])
+            frames = forward(arm, q)
+            s2w = manikin.shoulder2world(side)
+            hand_frame = s2w @ frames.hand
+            grasp_frame = s2w @ frames.grasp
+        except (ValueError, KeyError) as exc:  # stale or foreign results: guess the hand
+            log.info("hand orientation of %s/%s not computed: %s", point.id, manikin.id,
+                     str(exc))
+            mode, hand_frame = None, None
+            grasp_frame = np.eye(4)
+            if "grasp_axes" in hand:
+                grasp_frame[:3, :3] = np.asarray(hand["grasp_axes"], dtype=float)
+        # Positions are the results' (authoritative); the frames give the orientations.
+        grasp_frame = np.array(grasp_frame)
+        grasp_frame[:3, 3] = g
+        if hand_frame is not None:
+            hand_frame = np.array(hand_frame)
+            hand_frame[:3, 3] = w
+        scale = a.stature_m / 1.755  # the default radii are a 50th-percentile man's
+        radii = tuple(r * scale for r in actors.ARM_RADII_M)
+        parts = actors.arm_actors(e, w, grasp_frame, s, radii, hand_frame=hand_frame,
+                                  side=side, hand_length_m=a.hand_length_m,
+                                  hand_breadth_m=a.hand_breadth_m, grasp_mode=mode)
+        props: list[vtkProp] = list(parts.values())
+        shortfall = float(hand.get("shortfall_mm") or 0.0) / 1000.0
+        if shortfall > 0.002:
+            base, _ = marker_anchor(point.grasp(side).primitive if point.hand != "both"
+                                    or side == "right" or point.left is None
+                                    else point.left.primitive)
+            props.append(actors.capsule_actor(g, base, 0.003, colours.status_rgb(status)))
+        return props, [s, e, w, g]
+
+    @staticmethod
+    def _upper_body_points(manikin: ManikinPlacement) -> list[np.ndarray]:
+        """The shoulders and the chin: framed with the arm so that the picture shows a
+        person's shoulders, not a floating arm (the top of the head may be cut)."""
+        body = manikin.body2world()
+        rs = manikin.shoulder2world("right")[:3, 3]
+        ls = manikin.shoulder2world("left")[:3, 3]
+        return [rs, ls, 0.5 * (rs + ls) + 0.12 * body[:3, 2]]
+
+    def _body_props(self, manikin: ManikinPlacement, used: set[str]) -> list[vtkProp]:
+        """A faint sketch of the manikin: torso, head and the arms not in use, hanging."""
+        a = manikin.anthropometry
+        body = manikin.body2world()
+        rs = manikin.shoulder2world("right")[:3, 3]
+        ls = manikin.shoulder2world("left")[:3, 3]
+        mid = 0.5 * (rs + ls)
+        up = body[:3, 2]
+        seated = manikin.posture == "seated"
+        ground = body[:3, 3]
+        bottom = ground + up * (0.04 if seated else 0.52 * a.stature_m)
+        top_of_head = ground + up * (a.sitting_height_m if seated else a.stature_m)
+        props: list[vtkProp] = []
+        half_w = 0.5 * float(np.linalg.norm(rs - ls))
+        torso_top = mid + 0.035 * up  # the acromions sit above the joint centres
+        height = float(np.dot(torso_top - bottom, up))
+        props.append(_rounded_box(0.5 * (torso_top + bottom), body[:3, :3],
+                                  (2 * half_w * 0.92, 0.22 * a.stature_m / 1.755, height)))
+        head_r = 0.095 * a.stature_m / 1.755
+        head = top_of_head - up * head_r * 1.1
+        props.append(actors.capsule_actor(torso_top, head - up * head_r * 0.6, 0.05,
+                                          colours.BODY_RGB))
+        props.append(actors.capsule_actor(head - 0.2 * head_r * up, head + 0.2 * head_r * up,
+                                          head_r, colours.BODY_RGB))
+        for side in ("right", "left"):
+            if side in used:
+                continue
+            s = rs if side == "right" else ls
+            lateral = body[:3, 0] * (1.0 if side == "right" else -1.0)
+            e = s - up * a.upper_arm_m * 0.99 + lateral * 0.03
+            w = e - up * a.forearm_m * 0.94 + body[:3, 1] * 0.08
+            props.append(actors.capsule_actor(s, e, 0.038, colours.BODY_RGB))
+            props.append(actors.capsule_actor(e, w, (0.032, 0.024), colours.BODY_RGB))
+        for p in props:
+            p.GetProperty().SetOpacity(BODY_OPACITY)
+        return props
+
+    def _posture_camera(self) -> None:
+        meta = self._posture_meta
+        arms = meta["arms"]
+        point = self.layout.point(meta["point"])
+        focus = [p for arm in arms for p in arm[1:]]
+        prims = [point.primitive] + ([point.left.primitive] if point.left is not None else [])
+        for prim in prims:
+            base, _ = marker_anchor(prim)
+            focus.append(base)
+        focus.append(self.marker_position(point.id) + np.array([0.0, 0.0,
+                                                                 self.marker_radius_m]))
+        focus += meta["context"]
+        pts = np.array(focus)
+        margin = 0.06
+        bounds = np.stack([pts.min(axis=0) - margin, pts.max(axis=0) + margin])
+        if arms:
+            side, s, e, w, g = arms[0]
+            lateral = meta["lateral"][side]
+        else:
+            s = e = w = g = pts.mean(axis=0)
+            lateral = np.array([1.0, 0.0, 0.0])
+        occluders = [self._cache.polydata(p) for p in self.layout.parts
+                     if p.id != point.part and p.id not in self.errors]
+        occluders += meta["body_polys"]
+        direction = cameras.choose_posture_direction(
+            s, e, w, g, forward=meta["forward"], lateral=lateral, occluders=occluders)
+        cameras.fit_camera(self.renderer, direction, (0.0, 0.0, 1.0), bounds)
