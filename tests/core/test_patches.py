@@ -7,6 +7,7 @@ import pytest
 import trimesh
 
 from workbench.core import patches
+from workbench.core.fitting import fit_primitive
 from workbench.core.patches import (
     CONTROL_MAX_DIAGONAL_M,
     PICK_SCOPES,
@@ -15,7 +16,7 @@ from workbench.core.patches import (
     grow_patch,
     pick_faces,
 )
-from workbench.core.primitives import Cylinder, fit_primitive
+from workbench.core.primitives import Cylinder
 
 RADIUS_M = 0.02
 HEIGHT_M = 0.025

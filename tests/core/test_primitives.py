@@ -16,20 +16,22 @@ import numpy as np
 import pytest
 import trimesh
 
-from workbench.core.primitives import (
-    PRIMITIVE_KINDS,
-    ROD_MAX_RADIUS_M,
-    Box,
-    Cylinder,
+from workbench.core.fitting import (
     FitResult,
-    PushPoint,
-    Rod,
-    Sphere,
     fit_box,
     fit_cylinder,
     fit_plane,
     fit_primitive,
     fit_sphere,
+)
+from workbench.core.primitives import (
+    PRIMITIVE_KINDS,
+    ROD_MAX_RADIUS_M,
+    Box,
+    Cylinder,
+    PushPoint,
+    Rod,
+    Sphere,
     primitive_from_dict,
     suggest_kind,
 )

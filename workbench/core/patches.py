@@ -1,7 +1,7 @@
 """What a click on a part selects: the whole part, or the smooth patch of faces under it.
 
 A designer tags a control by clicking it in the 3D view; the faces picked are then fitted
-with a primitive (:func:`workbench.core.primitives.fit_primitive`). A control such as a knob is
+with a primitive (:func:`workbench.core.fitting.fit_primitive`). A control such as a knob is
 usually its own part in the CAD file, so its whole mesh is the natural pick; on a large part
 (a cabinet with a handle moulded into it) only the surface around the click is meant. That
 surface is found by region growing: from the clicked face across edge-shared neighbours while

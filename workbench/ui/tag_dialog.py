@@ -1,7 +1,7 @@
 """Confirming a new interaction point after a pick in the 3D view ("tagging" a control).
 
 The 3D view hands over the picked part's mesh and the patch of faces around the picked face;
-the dialog fits a primitive to the whole part or to the patch (``primitives.fit_primitive``),
+the dialog fits a primitive to the whole part or to the patch (``fitting.fit_primitive``),
 says how well it fits, and lets the user adjust it numerically, choose the grasp and the
 hand, and name the point. It edits nothing: :meth:`TagDialog.point` is the new point, which
 the main window adds as an undoable command. :attr:`TagDialog.preview_changed` lets the 3D
@@ -30,9 +30,10 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.core.edits import unique_id
+from workbench.core.fitting import FitResult, fit_primitive
 from workbench.core.grasps import COMPATIBLE_MODES, suggested_mode
 from workbench.core.patches import anchored
-from workbench.core.primitives import PRIMITIVE_KINDS, FitResult, Primitive, fit_primitive
+from workbench.core.primitives import PRIMITIVE_KINDS, Primitive
 from workbench.core.scene import HANDS, InteractionPoint, Layout
 from workbench.ui.primitive_editor import ERROR_STYLE, KIND_TITLES, PrimitiveEditor
 
