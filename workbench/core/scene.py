@@ -39,6 +39,7 @@ from workbench.core.transforms import check_transform, is_number
 __all__ = [
     "HANDS",
     "MESH_UNITS",
+    "MESH_UNITS_TO_M",
     "PLACEMENT_ATOL",
     "SIDES",
     "TASK_KINDS",
@@ -65,9 +66,11 @@ HANDS: tuple[str, ...] = ("right", "left", "either", "both")
 SIDES: tuple[str, ...] = ("right", "left")
 #: What the hand does once it holds the control.
 TASK_KINDS: tuple[str, ...] = ("turn", "push", "pull")
-#: The length units a mesh file may be read in (the keys of ``workbench.io.meshes.UNITS_TO_M``;
-#: repeated here because the core may not import the io layer).
-MESH_UNITS: tuple[str, ...] = ("mm", "cm", "m", "in")
+#: Metres per unit of every length unit a mesh file may be read in: the one table (the io
+#: layer's ``UNITS_TO_M`` is this one).
+MESH_UNITS_TO_M: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254}
+#: The unit names, in that order.
+MESH_UNITS: tuple[str, ...] = tuple(MESH_UNITS_TO_M)
 #: Placements compare equal within this (metres for the translation, matrix entries for the
 #: rotation): a layout file stores the rotation as Euler angles in degrees for people to read,
 #: and matrix -> angles -> matrix is exact only to about 1e-15.

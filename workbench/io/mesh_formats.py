@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.core.scene import MESH_UNITS_TO_M
+
 #: Wall-clock limit for one load in a child process (s): STEP and IGES through cascadio,
 #: the pymeshlab formats. A 1.3M-face mesh loads in pymeshlab in about 5 s; the bundled
 #: STEP assemblies take about 1 s in cascadio, a 43 MB one of 6.6M triangles 65 s.
@@ -42,7 +44,7 @@ MAX_3MF_XML_MB = 256
 
 
 #: Metres per unit for every unit a file may be read in.
-UNITS_TO_M: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254}
+UNITS_TO_M: dict[str, float] = MESH_UNITS_TO_M  # the core's one table
 
 
 _UNIT_ALIASES = {
