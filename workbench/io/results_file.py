@@ -56,41 +56,41 @@ def _get(obj: Mapping, key: str, where: str) -> Any:
     return obj[key]
 
 
-def _number(obj: Mapping, key: str, where: str, *, nullable: bool = False,
-            required: bool = True) -> None:
+def _field(obj: Mapping, key: str, where: str, required: bool, nullable: bool
+           ) -> tuple[str, Any] | None:
+    """``(path, value)`` of a field to check, or None when there is nothing to check (an
+    optional field left out, or a null where null is allowed)."""
     name = f"{where}.{key}" if where else key
     if key not in obj:
         if required:
             raise _bad(name, "missing")
-        return
+        return None
     value = obj[key]
-    if value is None and nullable:
+    return None if value is None and nullable else (name, value)
+
+
+def _number(obj: Mapping, key: str, where: str, *, nullable: bool = False,
+            required: bool = True) -> None:
+    if (found := _field(obj, key, where, required, nullable)) is None:
         return
+    name, value = found
     if not is_number(value) or not math.isfinite(value):
         raise _bad(name, f"expected a finite number, got {value!r}")
 
 
 def _integer(obj: Mapping, key: str, where: str, *, required: bool = True) -> None:
-    name = f"{where}.{key}"
-    if key not in obj:
-        if required:
-            raise _bad(name, "missing")
+    if (found := _field(obj, key, where, required, False)) is None:
         return
-    value = obj[key]
+    name, value = found
     if not (isinstance(value, int) and not isinstance(value, bool)):
         raise _bad(name, f"expected an integer, got {value!r}")
 
 
 def _string(obj: Mapping, key: str, where: str, *, nullable: bool = False,
             required: bool = True, choices: Iterable[str] | None = None) -> None:
-    name = f"{where}.{key}" if where else key
-    if key not in obj:
-        if required:
-            raise _bad(name, "missing")
+    if (found := _field(obj, key, where, required, nullable)) is None:
         return
-    value = obj[key]
-    if value is None and nullable:
-        return
+    name, value = found
     if not isinstance(value, str):
         raise _bad(name, f"expected a string, got {value!r}")
     if choices is not None and value not in choices:
