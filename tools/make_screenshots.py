@@ -70,9 +70,9 @@ def main(out_dir: Path) -> int:
                      vp.widget_position((0.0, -0.030, 1.408)))
     _wait(300)
     window.grab_window_image().save(str(out_dir / "workbench_tagging.png"), "PNG")
-    if window.tag_dialog is not None:
-        window.tag_dialog.grab().save(str(out_dir / "workbench_tag_dialog.png"), "PNG")
-        window.tag_dialog.reject()
+    if window.tagging.dialog is not None:
+        window.tagging.dialog.grab().save(str(out_dir / "workbench_tag_dialog.png"), "PNG")
+        window.tagging.dialog.reject()
     _wait(100)
 
     # Moving: drag the speed knob up, out of the 5th-percentile woman's reach.

@@ -73,7 +73,7 @@ def create_window(argv_file: os.PathLike | str | None = None, settings=None):
 
     def first_steps() -> None:
         # What a crashed workbench left comes first: recovering it is what the user lost.
-        if not window.offer_recovery() and argv_file is not None:
+        if not window.document.offer_recovery() and argv_file is not None:
             window.open_file(os.fspath(argv_file))
 
     QTimer.singleShot(0, first_steps)

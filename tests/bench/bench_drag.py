@@ -10,7 +10,7 @@ For each drag, side by side in the same run:
 
 - ``LiveCell``: ``core.live.LiveCell.update`` alone for the same translations (the posture,
   the checks, collisions included: the floor of what a drag can cost);
-- ``window``: the window's whole update per mouse move (``MainWindow.drag_to``: LiveCell,
+- ``window``: the window's whole update per mouse move (``DragController.update``: LiveCell,
   the layout edited, the part's and point's actors moved, the arm redrawn, the marker,
   table and tree following), timed inside the handler; this is the rate the window can
   follow a pointer at when drawing a frame is cheap (a GPU draws this scene in a few ms);
@@ -105,7 +105,7 @@ def _drag(app, window, point_id: str, manikin_id: str, render: bool):
     if not render:
         vp._render_timer.timeout.connect(vp.render_now)
         widget.setUpdatesEnabled(True)
-    times = list(window.last_drag_times)
+    times = list(window.drag.last_times)
     status = window.state.cell(point_id, manikin_id)["status"]
     window.undo_stack.undo()  # back where it was for the next drag
     app.processEvents()
@@ -115,8 +115,8 @@ def _drag(app, window, point_id: str, manikin_id: str, render: bool):
 def _live_rate(window, point_id, manikin_id, translations) -> float:
     from workbench.core.live import LiveCell
 
-    live = LiveCell(window.layout, point_id, manikin_id, window._drag_geometry(),
-                    move_part=window._moves_with_part(window.layout.point(point_id)))
+    live = LiveCell(window.layout, point_id, manikin_id, window.drag.collision_geometry(),
+                    move_part=window.drag.moves_with_part(window.layout.point(point_id)))
     live.update(translations[0])  # warm
     t0 = time.perf_counter()
     for t in translations:

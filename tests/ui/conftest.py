@@ -91,6 +91,60 @@ def make_window(qtbot):
         assert window.viewport.finalized, "closing the window must finalise VTK"
 
 
+@pytest.fixture
+def messages(qtbot):
+    """A ``ui.messages.Messages`` over a widget of its own, for a controller tested without
+    the window: its status bar is read back with ``messages.current_status()``."""
+    from PySide6.QtWidgets import QStatusBar, QWidget
+
+    from workbench.ui.messages import Messages
+
+    host = QWidget()
+    qtbot.addWidget(host)
+    return Messages(host, QStatusBar(host))
+
+
+@pytest.fixture
+def make_viewport(qtbot):
+    """``make_viewport(layout, results)``: a shown 3D view of its own over a results model,
+    finalised after the test (as the window finalises its own)."""
+    from workbench.ui.viewport import Viewport
+
+    made = []
+
+    def make(layout, results):
+        viewport = Viewport(layout, results=results)
+        viewport.resize(640, 480)
+        viewport.show()
+        qtbot.waitExposed(viewport)
+        made.append(viewport)
+        return viewport
+
+    yield make
+    for viewport in made:
+        viewport.finalize()
+        viewport.deleteLater()
+
+
+@pytest.fixture
+def analysis_threads(monkeypatch):
+    """The threads ``workers.analyze`` ran in, in order (the analysis must not run on the
+    GUI thread)."""
+    import threading
+
+    from workbench.ui import workers
+
+    threads = []
+    real = workers.analyze
+
+    def spy(*args, **kwargs):
+        threads.append(threading.current_thread())
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(workers, "analyze", spy)
+    return threads
+
+
 @pytest.fixture(scope="session")
 def panel_results():
     """The operation panel analysed directly (not through the GUI): what the GUI must show."""

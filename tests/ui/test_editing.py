@@ -49,16 +49,16 @@ def _answer(monkeypatch, message_boxes, button):
 def test_an_edit_marks_the_window_modified_and_undo_redo_restore_it(make_window):
     window = make_window(OPERATION_PANEL)
     original = window.layout.point("knob_speed")
-    assert not window.modified and not window.isWindowModified()
+    assert not window.document.modified and not window.isWindowModified()
     assert "[*]" in window.windowTitle()
-    assert window.replace_items("Move knob", [_shifted(original, 0.05)])
-    assert window.modified and window.isWindowModified()
+    assert window.editor.replace_items("Move knob", [_shifted(original, 0.05)])
+    assert window.document.modified and window.isWindowModified()
     moved = window.layout.point("knob_speed")
     assert moved != original
     assert window.action_for["undo"].text() == "&Undo Move knob"
     window.action_for["undo"].trigger()
     assert window.layout.point("knob_speed") == original
-    assert not window.modified
+    assert not window.document.modified
     window.action_for["redo"].trigger()
     assert window.layout.point("knob_speed") == moved
 
@@ -80,7 +80,7 @@ def test_a_refused_edit_is_explained_and_changes_nothing(make_window, message_bo
     window = make_window(OPERATION_PANEL)
     before = window.layout.copy()
     bad = replace(window.layout.point("knob_speed"), part="no_such_part")
-    assert not window.replace_items("Re-attach", [bad])
+    assert not window.editor.replace_items("Re-attach", [bad])
     box = message_boxes.pop()
     assert box["kind"] == "critical" and "no_such_part" in box["text"]
     assert window.layout == before and window.undo_stack.count() == 0
@@ -89,9 +89,9 @@ def test_a_refused_edit_is_explained_and_changes_nothing(make_window, message_bo
 def test_save_writes_back_the_layout_and_clears_the_marker(make_window, panel_copy):
     window = make_window(panel_copy)
     moved = _shifted(window.layout.point("knob_speed"), 0.05)
-    window.replace_items("Move knob", [moved])
+    window.editor.replace_items("Move knob", [moved])
     window.action_for["save"].trigger()
-    assert not window.modified
+    assert not window.document.modified
     again = load_layout(panel_copy)
     assert again.point("knob_speed") == moved
     assert again == window.layout
@@ -100,7 +100,7 @@ def test_save_writes_back_the_layout_and_clears_the_marker(make_window, panel_co
 def test_closing_with_unsaved_edits_asks_and_cancel_keeps_the_window(
         make_window, monkeypatch, message_boxes):
     window = make_window(OPERATION_PANEL)
-    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    window.editor.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
     _answer(monkeypatch, message_boxes, Buttons.Cancel)
     window.close()
     assert window.isVisible() and not window.viewport.finalized
@@ -114,14 +114,14 @@ def test_closing_with_unsaved_edits_asks_and_cancel_keeps_the_window(
 def test_opening_another_file_with_unsaved_edits_asks_first(
         make_window, monkeypatch, message_boxes):
     window = make_window(OPERATION_PANEL)
-    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    window.editor.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
     _answer(monkeypatch, message_boxes, Buttons.Cancel)
-    window.new_layout()
+    window.document.new_layout()
     assert window.layout.points, "cancelled: the edited layout stays"
     message_boxes.pop()
     _answer(monkeypatch, message_boxes, Buttons.Discard)
-    window.new_layout()
-    assert not window.layout.points and not window.modified
+    window.document.new_layout()
+    assert not window.layout.points and not window.document.modified
     message_boxes.pop()
 
 
@@ -131,9 +131,9 @@ def test_autosave_and_recovery_after_a_crash(make_window, settings_dir, monkeypa
 
     crashed = make_window(OPERATION_PANEL)
     moved = _shifted(crashed.layout.point("knob_speed"), 0.07)
-    crashed.replace_items("Move knob", [moved])
-    assert crashed.autosaver.save_now()
-    path = crashed.autosaver.path
+    crashed.editor.replace_items("Move knob", [moved])
+    assert crashed.document.autosaver.save_now()
+    path = crashed.document.autosaver.path
     assert path.is_file() and path.parent.name == "autosave"
     assert settings_dir.resolve() in path.parents
     assert load_session(path, check_meshes=False).layout.point("knob_speed") == moved
@@ -141,24 +141,24 @@ def test_autosave_and_recovery_after_a_crash(make_window, settings_dir, monkeypa
     doc = json.loads(path.read_text())
     doc["view"]["autosave"]["pid"] = 2**22 + 12345
     path.write_text(json.dumps(doc))
-    crashed.autosaver.stop()
-    crashed.autosaver = None  # what the dead process can no longer do: delete it
+    crashed.document.autosaver.stop()
+    crashed.document.autosaver = None  # what the dead process can no longer do: delete it
     assert [a.path for a in autosave.leftover_autosaves(path.parent)] == [path]
 
     fresh = make_window()
     _answer(monkeypatch, message_boxes, Buttons.Yes)
-    assert fresh.offer_recovery()
+    assert fresh.document.offer_recovery()
     assert "Recover" in message_boxes.pop()["title"]
     assert fresh.layout.point("knob_speed") == moved
-    assert fresh.modified and fresh.path == str(OPERATION_PANEL)
+    assert fresh.document.modified and fresh.document.path == str(OPERATION_PANEL)
     assert not path.exists()
 
 
 def test_no_edits_no_autosave_and_a_clean_close_leaves_none(make_window, settings_dir):
     window = make_window(OPERATION_PANEL)
-    assert not window.autosaver.save_now()
-    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
-    assert window.autosaver.save_now()
+    assert not window.document.autosaver.save_now()
+    window.editor.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    assert window.document.autosaver.save_now()
     window.undo_stack.setClean()
     window.close()
     assert not list(settings_dir.rglob("*.autosave.session.json"))
@@ -168,14 +168,14 @@ def test_importing_a_mesh_adds_its_parts_off_the_gui_thread(make_window, qtbot):
     window = make_window()
     mesh = ROOT / "assets" / "table.glb"
     with qtbot.waitSignal(window.undo_stack.indexChanged, timeout=120_000):
-        assert window.import_meshes([mesh], units="m")
+        assert window.importer.import_meshes([mesh], units="m")
     parts = window.layout.parts
     assert parts and all(p.mesh.path == mesh.as_posix() and p.mesh.units == "m"
                          for p in parts)
     assert parts[0].mesh.sha256 is not None
     settle(qtbot)
     assert not window.viewport.errors
-    assert window.modified
+    assert window.document.modified
     window.undo_stack.undo()
     assert not window.layout.parts
 
@@ -186,7 +186,7 @@ def test_a_broken_mesh_file_gives_a_dialog(make_window, qtbot, tmp_path, message
     bad.write_bytes(b"solid nothing\nthis is not an STL\n")
     with qtbot.waitSignal(window.statusBar().messageChanged, timeout=120_000,
                           check_params_cb=lambda m: "Cannot import" in m):
-        window.import_meshes([bad], units="mm")
+        window.importer.import_meshes([bad], units="mm")
     box = message_boxes.pop()
     assert box["kind"] == "critical" and "broken.stl" in box["text"]
     assert not window.layout.parts
@@ -211,14 +211,14 @@ def _drop(window, paths) -> bool:
 @pytest.mark.filterwarnings("ignore:Function.*QDragEnterEvent:DeprecationWarning")
 def test_dropping_files_on_the_window(make_window, qtbot, monkeypatch):
     window = make_window()
-    monkeypatch.setattr(type(window), "_ask_units", lambda self, paths: "m")
+    monkeypatch.setattr(window.importer, "ask_units", lambda paths: "m")
     assert not _drop(window, [ROOT / "README.md"]), "not a mesh: refused"
     with qtbot.waitSignal(window.undo_stack.indexChanged, timeout=120_000):
         assert _drop(window, [ROOT / "assets" / "table.glb"])
     assert window.layout.parts
     window.undo_stack.setClean()
     assert _drop(window, [OPERATION_PANEL])
-    assert window.path == str(OPERATION_PANEL) and len(window.layout.points) == 10
+    assert window.document.path == str(OPERATION_PANEL) and len(window.layout.points) == 10
 
 
 def _replace_by(window, how: str, monkeypatch) -> None:
@@ -232,7 +232,7 @@ def _replace_by(window, how: str, monkeypatch) -> None:
                             lambda *a, **k: (str(BOTTLE_CAP), ""))
         window.action_for["open"].trigger()
     elif how == "open recent":
-        window.add_recent_file(BOTTLE_CAP)
+        window.recent.add(BOTTLE_CAP)
         window.recent_menu.aboutToShow.emit()
         next(a for a in window.recent_menu.actions() if "bottle_cap" in a.text()).trigger()
     elif how == "drop":
@@ -252,16 +252,16 @@ def test_every_way_of_replacing_the_document_asks_and_cancel_keeps_the_edits(
         make_window, monkeypatch, message_boxes, qtbot, how):
     window = make_window(OPERATION_PANEL)
     moved = _shifted(window.layout.point("knob_speed"), 0.05)
-    window.replace_items("Move knob", [moved])
-    assert window.autosaver.save_now()
+    window.editor.replace_items("Move knob", [moved])
+    assert window.document.autosaver.save_now()
     _answer(monkeypatch, message_boxes, Buttons.Cancel)
     _replace_by(window, how, monkeypatch)
     assert [b["title"] for b in message_boxes] == ["Unsaved changes"]
     message_boxes.clear()
-    assert window.isVisible() and window.path == str(OPERATION_PANEL)
-    assert window.layout.point("knob_speed") == moved and window.modified
+    assert window.isVisible() and window.document.path == str(OPERATION_PANEL)
+    assert window.layout.point("knob_speed") == moved and window.document.modified
     # The next autosave tick keeps the edits protected: nothing was replaced or saved.
-    assert window.autosaver.save_now() and window.autosaver.path.is_file()
+    assert window.document.autosaver.save_now() and window.document.autosaver.path.is_file()
 
 
 @pytest.mark.filterwarnings("ignore:Function.*QDragEnterEvent:DeprecationWarning")
@@ -269,46 +269,46 @@ def test_every_way_of_replacing_the_document_asks_and_cancel_keeps_the_edits(
 def test_every_way_of_replacing_the_document_goes_on_after_discard(
         make_window, monkeypatch, message_boxes, how):
     window = make_window(OPERATION_PANEL)
-    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    window.editor.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
     _answer(monkeypatch, message_boxes, Buttons.Discard)
     _replace_by(window, how, monkeypatch)
     assert [b["title"] for b in message_boxes] == ["Unsaved changes"]
     message_boxes.clear()
-    assert not window.modified
-    assert window.path == (None if how == "new" else str(BOTTLE_CAP))
+    assert not window.document.modified
+    assert window.document.path == (None if how == "new" else str(BOTTLE_CAP))
 
 
 def test_a_file_that_cannot_be_opened_does_not_ask_about_the_edits(
         make_window, monkeypatch, message_boxes, tmp_path):
     window = make_window(OPERATION_PANEL)
-    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    window.editor.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
     bad = tmp_path / "broken.json"
     bad.write_text("{ not json")
     _answer(monkeypatch, message_boxes, Buttons.Discard)
     assert not window.open_file(bad)
     assert [b["title"] for b in message_boxes] == ["Cannot open the file"]
     message_boxes.clear()
-    assert window.modified and window.path == str(OPERATION_PANEL)
+    assert window.document.modified and window.document.path == str(OPERATION_PANEL)
 
 
 def test_a_failing_autosave_is_said_once_and_its_return_too(
         make_window, message_boxes, tmp_path):
     window = make_window(OPERATION_PANEL)
-    window.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
+    window.editor.replace_items("Move knob", [_shifted(window.layout.point("knob_speed"), 0.05)])
     blocker = tmp_path / "not_a_folder"
     blocker.write_text("a file where the autosave folder should be")
-    good = window.autosaver.folder
-    window.autosaver.folder = blocker
-    window.autosaver.path = blocker / window.autosaver.path.name
-    assert not window.autosaver.save_now()
-    assert not window.autosaver.save_now()
+    good = window.document.autosaver.folder
+    window.document.autosaver.folder = blocker
+    window.document.autosaver.path = blocker / window.document.autosaver.path.name
+    assert not window.document.autosaver.save_now()
+    assert not window.document.autosaver.save_now()
     box = message_boxes.pop()
     assert not message_boxes, "said once, not at every tick"
     assert box["kind"] == "warning" and "not_a_folder" in box["text"]
     assert "not protected" in window.statusBar().currentMessage()
-    window.autosaver.folder = good
-    window.autosaver.path = good / window.autosaver.path.name
-    assert window.autosaver.save_now()
+    window.document.autosaver.folder = good
+    window.document.autosaver.path = good / window.document.autosaver.path.name
+    assert window.document.autosaver.save_now()
     assert "again" in window.statusBar().currentMessage()
 
 
@@ -327,9 +327,10 @@ _CRASHING = textwrap.dedent("""
     point = window.layout.point("knob_speed")
     t = np.eye(4)
     t[2, 3] = 0.123
-    window.replace_items("Move knob", [replace(point, primitive=point.primitive.transformed(t))])
-    assert window.autosaver.save_now()
-    print("AUTOSAVED", window.autosaver.path, flush=True)
+    moved = replace(point, primitive=point.primitive.transformed(t))
+    window.editor.replace_items("Move knob", [moved])
+    assert window.document.autosaver.save_now()
+    print("AUTOSAVED", window.document.autosaver.path, flush=True)
     os._exit(3)  # a crash: no close, no clean-up
 """)
 
@@ -349,18 +350,18 @@ def test_a_real_crash_leaves_an_autosave_that_the_next_start_recovers(
     assert done.returncode == 3 and "AUTOSAVED" in done.stdout, done.stderr[-2000:]
     window = make_window()
     _answer(monkeypatch, message_boxes, Buttons.Yes)
-    assert window.offer_recovery()
+    assert window.document.offer_recovery()
     message_boxes.pop()
     expected = load_layout(OPERATION_PANEL).point("knob_speed").primitive.centre[2] + 0.123
     assert window.layout.point("knob_speed").primitive.centre[2] == pytest.approx(expected)
-    assert window.modified and window.path == str(OPERATION_PANEL)
+    assert window.document.modified and window.document.path == str(OPERATION_PANEL)
     assert not list(settings_dir.rglob("*.autosave.session.json")), "recovered: removed"
 
 
 def test_an_import_can_take_the_units_the_file_declares(make_window, qtbot):
-    from workbench.ui.main_window import UNITS_FROM_FILE
+    from workbench.ui.mesh_import import UNITS_FROM_FILE
 
     window = make_window()
     with qtbot.waitSignal(window.undo_stack.indexChanged, timeout=120_000):
-        window.import_meshes([ROOT / "assets" / "table.glb"], units=UNITS_FROM_FILE)
+        window.importer.import_meshes([ROOT / "assets" / "table.glb"], units=UNITS_FROM_FILE)
     assert {p.mesh.units for p in window.layout.parts} == {"m"}  # glTF is in metres

@@ -18,12 +18,12 @@ from workbench.io.layout_file import load_session
 def test_a_saved_session_reopens_with_its_results_and_camera(make_window, qtbot, results,
                                                              tmp_path):
     window = make_window(OPERATION_PANEL)
-    window.show_results(results)
+    window.analysis.show_results(results)
     window.select_cell("knob_high", "5F")
     window.set_view("side")
     camera = window.viewport.camera_state()
     path = tmp_path / "study.session.json"
-    assert window.save_session(path)
+    assert window.document.save_session(path)
     session = load_session(path)
     assert session.results["summary"] == results["summary"]
     # an unknown penetration depth (NaN in the analysis) is saved as null: JSON has no NaN
@@ -36,7 +36,7 @@ def test_a_saved_session_reopens_with_its_results_and_camera(make_window, qtbot,
     other = make_window()
     assert other.open_file(path)
     assert other.table.shown_cell("knob_high", "5F") == "problem"  # no analysis was run
-    assert other.selected_cell == ("knob_high", "5F")
+    assert other.selection.selected_cell == ("knob_high", "5F")
     assert other.details.cell["point"] == "knob_high"
     assert other.state.results["summary"] == results["summary"]
     restored = other.viewport.camera_state()
@@ -56,7 +56,7 @@ def test_save_session_through_the_menu(make_window, monkeypatch, tmp_path):
 def test_saving_into_a_missing_folder_is_a_message(make_window, message_boxes, tmp_path):
     window = make_window(BOTTLE_CAP)
     target = tmp_path / "no" / "such" / "folder" / "s.session.json"
-    assert window.save_session(target) is False
+    assert window.document.save_session(target) is False
     (box,) = message_boxes
     assert box["kind"] == "critical" and str(target) in box["text"]
     message_boxes.clear()
@@ -65,7 +65,7 @@ def test_saving_into_a_missing_folder_is_a_message(make_window, message_boxes, t
 def test_recent_files_and_window_state_live_in_the_test_settings(make_window, settings_dir):
     window = make_window(OPERATION_PANEL)
     window.open_file(BOTTLE_CAP)
-    assert window.recent_files() == [str(BOTTLE_CAP), str(OPERATION_PANEL)]
+    assert window.recent.files() == [str(BOTTLE_CAP), str(OPERATION_PANEL)]
     entries = [a.text() for a in window.recent_menu.actions() if a.text()]
     assert entries[:2] == ["&1 bottle_cap.json", "&2 operation_panel.json"]
     window.resize(777, 555)  # within the offscreen screen (800 x 600): Qt fits it there
@@ -76,12 +76,12 @@ def test_recent_files_and_window_state_live_in_the_test_settings(make_window, se
     assert "bottle_cap.json" in text and "geometry" in text
 
     again = make_window()
-    assert again.recent_files()[0] == str(BOTTLE_CAP)
+    assert again.recent.files()[0] == str(BOTTLE_CAP)
     assert (again.width(), again.height()) == (777, 555)
     recent = next(a for a in again.recent_menu.actions() if "operation_panel" in a.text())
     recent.trigger()
     assert again.layout.name == "Operation panel"
-    assert again.recent_files()[0] == str(OPERATION_PANEL)  # moved to the top
+    assert again.recent.files()[0] == str(OPERATION_PANEL)  # moved to the top
 
 
 def test_a_recent_file_that_has_gone_is_a_message(make_window, message_boxes, tmp_path):
@@ -100,9 +100,9 @@ def test_export_csv(make_window, results, tmp_path):
     from workbench.io.report_csv import read_results_csv
 
     window = make_window(OPERATION_PANEL)
-    window.show_results(results)
+    window.analysis.show_results(results)
     path = tmp_path / "results.csv"
-    assert window.export_csv(path)
+    assert window.exports.export_csv(path)
     rows = read_results_csv(path)
     assert {(r["point"], r["manikin"]) for r in rows} == {
         (c["point"], c["manikin"]) for c in results["cells"]}
@@ -124,7 +124,7 @@ def test_export_pdf(make_window, qtbot, tmp_path):
     files = window.viewport.meshes.source
     reads = files.reads
     path = tmp_path / "report.pdf"
-    assert window.export_pdf(path)
+    assert window.exports.export_pdf(path)
     data = path.read_bytes()
     assert data.startswith(b"%PDF") and len(data) > 20_000
     assert files.reads == reads  # the pictures reuse the view's meshes
@@ -134,10 +134,10 @@ def test_export_pdf_can_be_cancelled(make_window, qtbot, results, tmp_path, monk
     from PySide6.QtWidgets import QProgressDialog
 
     window = make_window(OPERATION_PANEL)
-    window.show_results(results)
+    window.analysis.show_results(results)
     monkeypatch.setattr(QProgressDialog, "wasCanceled", lambda self: True)
     path = tmp_path / "cancelled.pdf"
-    assert window.export_pdf(path) is False
+    assert window.exports.export_pdf(path) is False
     assert not path.exists()
     assert "cancelled" in window.statusBar().currentMessage()
 
@@ -241,11 +241,11 @@ def test_every_format_the_loader_reads_can_be_imported(make_window, monkeypatch,
     filters = []
     monkeypatch.setattr(QFileDialog, "getOpenFileNames",
                         lambda *a, **k: (filters.append(a[-1]), ([], ""))[1])
-    window.import_mesh_dialog()
+    window.importer.import_dialog()
     meshes_filter = filters[0].split(";;")[0]
     assert set(re.findall(r"\*(\.\w+)", meshes_filter)) == set(SUPPORTED_SUFFIXES)
     imported = []
-    monkeypatch.setattr(window, "import_meshes", imported.extend)
+    monkeypatch.setattr(window.importer, "import_meshes", imported.extend)
     for suffix in SUPPORTED_SUFFIXES:
         dropped = [tmp_path / f"part{suffix.upper()}"]
         enter = _Drag(dropped)

@@ -51,15 +51,8 @@ def test_open_lists_points_and_manikins(make_window):
 
 
 def test_analysis_runs_off_the_gui_thread_and_fills_the_table(make_window, qtbot,
-                                                             panel_results, monkeypatch):
-    threads = []
-    real = workers.analyze
-
-    def spy(*args, **kwargs):
-        threads.append(threading.current_thread())
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(workers, "analyze", spy)
+                                                             panel_results, analysis_threads):
+    threads = analysis_threads
     window = make_window(OPERATION_PANEL)
     progress = []
     window.runner.progress.connect(lambda d, t, m: progress.append((d, t, m)))
@@ -104,14 +97,14 @@ def test_the_posture_kernels_release_the_gil_for_the_gui_thread():
 
 def test_selecting_a_cell_shows_its_details_and_posture(make_window, qtbot, results, tmp_path):
     window = make_window(OPERATION_PANEL)
-    window.show_results(results)
+    window.analysis.show_results(results)
     table = window.table
     index = table.proxy.mapFromSource(table.results_model.index_of("knob_high", "5F"))
     qtbot.mouseClick(table.viewport(), Qt.MouseButton.LeftButton,
                      pos=table.visualRect(index).center())
     settle(qtbot)
     cell = next(c for c in results["cells"] if c["point"] == "knob_high" and c["manikin"] == "5F")
-    assert window.selected_cell == ("knob_high", "5F")
+    assert window.selection.selected_cell == ("knob_high", "5F")
     assert window.details.cell is cell
     assert window.details.joint_angles_shown() == pytest.approx(cell["hands"][0]["q_deg"],
                                                                 abs=0.051)
@@ -124,10 +117,10 @@ def test_selecting_a_cell_shows_its_details_and_posture(make_window, qtbot, resu
 
 def test_selecting_a_point_in_the_tree_selects_its_row(make_window, qtbot, results):
     window = make_window(OPERATION_PANEL)
-    window.show_results(results)
+    window.analysis.show_results(results)
     window.tree.item_for("point", "lever_feed").setSelected(True)
     settle(qtbot)
-    assert window.selected_cell == ("lever_feed", "5F")
+    assert window.selection.selected_cell == ("lever_feed", "5F")
     current = window.table.currentIndex()
     assert window.table.proxy.mapToSource(current) == \
         window.table.results_model.index_of("lever_feed", "5F")
@@ -259,7 +252,7 @@ def test_file_open_through_the_menu(make_window, critical, monkeypatch, tmp_path
 
 def test_opening_another_file_replaces_every_view(make_window, qtbot, results):
     window = make_window(OPERATION_PANEL)
-    window.show_results(results)
+    window.analysis.show_results(results)
     window.select_cell("knob_high", "5F")
     old = window.layout
     assert window.open_file(BOTTLE_CAP)

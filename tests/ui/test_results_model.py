@@ -73,7 +73,7 @@ def test_the_3d_view_and_the_panels_agree_on_what_a_moved_part_made_stale(make_w
     tree say the same for every point (the view used to keep its own staleness rule, which
     ignored moved parts)."""
     window = make_window(OPERATION_PANEL)
-    window.show_results(results, window.layout.copy())
+    window.analysis.show_results(results, window.layout.copy())
     assert not window.state.any_stale
     _move(window.layout, "knob_speed", [0.0, 0.0, 0.02])
     assert window.state.any_stale

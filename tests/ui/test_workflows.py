@@ -54,7 +54,7 @@ def test_tagging_a_knob_by_clicking_it_fits_its_cylinder(make_window, qtbot):
     assert window.viewport.mode == "tag"
     vp = window.viewport
     _click(qtbot, vp.interactor, vp.widget_position(KNOB_FACE_M))
-    dialog = window.tag_dialog
+    dialog = window.tagging.dialog
     assert dialog is not None and dialog.isVisible()
     fitted = dialog.primitive()
     knob = window.layout.point("knob_speed").primitive
@@ -69,7 +69,7 @@ def test_tagging_a_knob_by_clicking_it_fits_its_cylinder(make_window, qtbot):
     new_id = window.layout.point_ids[-1]
     assert new_id == "knob_speed_2" and window.layout.point(new_id).part == "knob_speed"
     assert window.tree.item_for("point", new_id) is not None
-    assert vp.scene.preview is None and window.modified
+    assert vp.scene.preview is None and window.document.modified
     window.undo_stack.undo()
     assert new_id not in window.layout.point_ids
 
@@ -110,7 +110,7 @@ def test_dragging_a_knob_out_of_reach_flags_it_live_and_undo_brings_it_back(
     assert window.layout.point("knob_speed").primitive.centre[2] == pytest.approx(
         before_z(window))
     assert window.state.cell("knob_speed", "5F")["status"] == before["status"]
-    assert not window.modified
+    assert not window.document.modified
 
 
 def before_z(window) -> float:
@@ -146,13 +146,13 @@ def test_a_dragged_layout_saves_and_reopens_the_same(make_window, qtbot, tmp_pat
     with qtbot.waitSignal(window.runner.finished, timeout=TIMEOUT_MS):
         _drag(qtbot, vp.interactor, start, start + QPoint(60, -30))
     path = tmp_path / "moved.session.json"
-    assert window.save_session(path) and not window.modified
+    assert window.document.save_session(path) and not window.document.modified
     other = make_window(path)
     assert other.layout == window.layout
     assert other.layout.part("knob_speed") == window.layout.part("knob_speed")
     assert [c["status"] for c in other.state.results["cells"]] == [
         c["status"] for c in window.state.results["cells"]]
-    assert other.selected_cell == ("knob_speed", "50M")
+    assert other.selection.selected_cell == ("knob_speed", "50M")
 
 
 def test_the_stages_of_the_algorithm_can_be_stepped_through(make_window, qtbot):
@@ -190,7 +190,7 @@ def test_a_label_typed_in_the_properties_panel_is_an_undoable_edit(make_window, 
     qtbot.keyClicks(field, "Main speed knob")
     qtbot.keyClick(field, Qt.Key.Key_Return)
     assert window.layout.point("knob_speed").label == "Main speed knob"
-    assert window.modified and window.tree.item_for("point", "knob_speed").text(0) == \
+    assert window.document.modified and window.tree.item_for("point", "knob_speed").text(0) == \
         "Main speed knob"
     window.undo_stack.undo()
     assert window.layout.point("knob_speed").label == original
@@ -221,7 +221,7 @@ def test_an_edit_recomputes_only_the_point_it_changed(make_window, qtbot, monkey
                                                                 real(layout, path, points)))
     point = window.layout.point("handle_door")
     with qtbot.waitSignal(window.runner.finished, timeout=TIMEOUT_MS):
-        window.replace_items("Relabel", [replace(point, label="Door handle")])
+        window.editor.replace_items("Relabel", [replace(point, label="Door handle")])
     assert started == [("handle_door",)]
     assert not window.state.any_stale
     assert len(window.state.results["cells"]) == 30
@@ -243,7 +243,7 @@ def test_switching_recompute_on_analyses_a_layout_never_analysed(make_window, qt
     assert window.state.results is None
     with qtbot.waitSignal(window.runner.finished, timeout=TIMEOUT_MS):
         window.action_for["auto_analyse"].trigger()
-    assert window.auto_analyse and len(window.state.results["cells"]) == 30
+    assert window.analysis.auto and len(window.state.results["cells"]) == 30
 
 
 def test_the_window_with_a_posture_looks_right(make_window, qtbot, tmp_path):
@@ -296,7 +296,7 @@ def test_tagging_a_spot_on_the_cabinet_proposes_a_push_point_there(make_window, 
     vp = window.viewport
     spot = (0.35, 0.0, 0.8)  # the cabinet's front face, away from the controls
     _click(qtbot, vp.interactor, vp.widget_position(spot))
-    dialog = window.tag_dialog
+    dialog = window.tagging.dialog
     assert dialog is not None and dialog.scope() == "patch"  # a large part: a patch
     proposed = dialog.primitive()
     assert isinstance(proposed, PushPoint)
@@ -305,4 +305,4 @@ def test_tagging_a_spot_on_the_cabinet_proposes_a_push_point_there(make_window, 
     assert window.viewport.scene.patch_highlight is not None
     dialog.reject()
     settle(qtbot)
-    assert window.tag_dialog is None and not window.modified
+    assert window.tagging.dialog is None and not window.document.modified

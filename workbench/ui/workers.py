@@ -22,6 +22,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from PySide6.QtCore import QObject, Qt, QThread, Signal, Slot
@@ -31,7 +32,7 @@ from workbench.core.scene import Layout
 from workbench.io.geometry import GeometryCache
 from workbench.io.meshes import MeshError
 
-__all__ = ["AnalysisRunner", "AnalysisWorker", "BackgroundCall"]
+__all__ = ["AnalysisRunner", "AnalysisWorker", "BackgroundCall", "BackgroundCalls"]
 
 log = logging.getLogger(__name__)
 
@@ -384,3 +385,40 @@ class BackgroundCall(QObject):
         else:
             self.done.emit(result)
         self.finished.emit()
+
+
+class BackgroundCalls(QObject):
+    """The background calls a window has going (a mesh read, a reach envelope), each kept
+    alive until it ends.
+
+    When the window closes, :meth:`shutdown` waits for them and from then on drops what
+    they still deliver: the queued results would otherwise reach panels that are gone.
+    """
+
+    def __init__(self, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self._running: set[BackgroundCall] = set()
+        self.closed = False
+
+    def start(self, fn: Callable[[], object], *, done: Callable[[object], None] | None = None,
+              failed: Callable[[str], None] | None = None,
+              finished: Callable[[], None] | None = None) -> BackgroundCall:
+        """Run ``fn`` in a thread; ``done(result)``, ``failed(message)`` and ``finished()``
+        are called on the GUI thread (connected before it starts, so none is missed).
+        After :meth:`shutdown` only ``finished`` still is: a caller may be waiting for it."""
+        call = BackgroundCall(fn, self)
+        for signal, slot in ((call.done, done), (call.failed, failed)):
+            if slot is not None:
+                signal.connect(lambda arg, slot=slot: None if self.closed else slot(arg))
+        if finished is not None:
+            call.finished.connect(finished)
+        self._running.add(call)
+        call.finished.connect(lambda: self._running.discard(call))
+        call.start()
+        return call
+
+    def shutdown(self) -> None:
+        """Wait for every call still running and ignore what they deliver (closing)."""
+        self.closed = True
+        for call in list(self._running):
+            call.wait()

@@ -1,0 +1,82 @@
+"""The drag controller on its own, over a 3D view, a details panel and an undo stack: a
+cancelled drag puts everything back and leaves no undo step; a finished one is one undo step
+that undo reverts, the knob's part moved with its point."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gui_helpers import OPERATION_PANEL
+from PySide6.QtGui import QUndoStack
+
+from workbench.core.results_model import ResultsModel
+from workbench.io.layout_file import load_layout
+from workbench.ui.details_panel import DetailsPanel
+from workbench.ui.drag import DragController
+from workbench.ui.editing import LayoutEditor
+from workbench.ui.workers import AnalysisRunner
+
+#: The drag: the spindle speed knob raised by 12 cm, in three mouse moves.
+MOVES_M = ([0.0, 0.0, 0.04], [0.0, 0.0, 0.08], [0.0, 0.0, 0.12])
+
+
+@pytest.fixture
+def drag(messages, make_viewport, qtbot):
+    """A DragController over the operation panel, solving the 50M's cell (no collisions:
+    the drag's own work, not the product's geometry, is under test)."""
+    layout = load_layout(OPERATION_PANEL)
+    results = ResultsModel(layout)
+    stack = QUndoStack(messages.parent)
+    editor = LayoutEditor(stack, lambda: layout, messages)
+    details = DetailsPanel()
+    qtbot.addWidget(details)
+    controller = DragController(results, editor, make_viewport(layout, results), details,
+                                AnalysisRunner(collisions=False), messages,
+                                manikin=lambda: "50M")
+    return controller
+
+
+def _centre_z(layout) -> float:
+    return float(layout.point("knob_speed").primitive.centre[2])
+
+
+def _part_z(layout) -> float:
+    return float(np.asarray(layout.part("knob_speed").mesh.placement)[2, 3])
+
+
+def test_a_cancelled_drag_puts_the_point_back_and_leaves_no_undo_step(drag, qtbot):
+    layout = drag.layout
+    before = layout.copy()
+    with qtbot.waitSignal(drag.started) as started:
+        drag.begin("knob_speed")
+    assert started.args == ["knob_speed", "50M"]
+    for move in MOVES_M:
+        drag.update("knob_speed", move)
+    assert _centre_z(layout) == pytest.approx(_centre_z(before) + 0.12)
+    assert drag.results.is_live("knob_speed", "50M")
+    with qtbot.waitSignal(drag.cancelled) as cancelled:
+        drag.cancel("knob_speed")
+    assert cancelled.args == ["knob_speed", "50M"]
+    assert layout == before
+    assert drag.editor.undo_stack.count() == 0
+    assert not drag.results.is_live("knob_speed", "50M")
+    assert drag.current is None and drag.messages.current_status() == "move cancelled"
+
+
+def test_a_finished_drag_is_one_undo_step_that_undo_reverts(drag, qtbot):
+    layout = drag.layout
+    before = layout.copy()
+    drag.begin("knob_speed")
+    assert drag.moves_with_part(layout.point("knob_speed")), "the knob is its own part"
+    for move in MOVES_M[:-1]:
+        drag.update("knob_speed", move)
+    with qtbot.waitSignal(drag.finished):
+        drag.end("knob_speed", MOVES_M[-1])
+    stack = drag.editor.undo_stack
+    assert stack.count() == 1 and stack.text(0) == f"Move {before.point('knob_speed').label}"
+    assert _centre_z(layout) == pytest.approx(_centre_z(before) + 0.12)
+    assert _part_z(layout) == pytest.approx(_part_z(before) + 0.12), "the part moved along"
+    assert len(drag.last_times) == len(MOVES_M)
+    assert drag.details.cell is not None and drag.details.cell["point"] == "knob_speed"
+    stack.undo()
+    assert layout == before
