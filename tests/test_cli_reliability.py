@@ -17,6 +17,7 @@ import pytest
 
 from workbench import cli
 from workbench.cli import main
+from workbench.cli import solve as cli_solve
 
 ROOT = Path(__file__).resolve().parents[1]
 PANEL = ROOT / "layouts" / "operation_panel.json"
@@ -178,7 +179,7 @@ def test_a_pipe_given_as_the_targets_file_is_refused_not_waited_on(capsys, tmp_p
 
 
 def test_too_many_targets_are_refused_with_the_limit(capsys, monkeypatch, tmp_path):
-    monkeypatch.setattr(cli, "MAX_TARGETS", 3)
+    monkeypatch.setattr(cli_solve, "MAX_TARGETS", 3)
     many = tmp_path / "many.csv"
     many.write_text("".join(f"0.1,0.4,{-0.01 * i}\n" for i in range(4)))
     code, _, err = run(capsys, "solve", "--targets", many)
@@ -187,7 +188,7 @@ def test_too_many_targets_are_refused_with_the_limit(capsys, monkeypatch, tmp_pa
 
 def test_a_targets_file_over_the_size_limit_is_refused_before_it_is_read(
         capsys, monkeypatch, tmp_path):
-    monkeypatch.setattr(cli, "MAX_TARGETS_FILE_BYTES", 100)
+    monkeypatch.setattr(cli_solve, "MAX_TARGETS_FILE_BYTES", 100)
     big = tmp_path / "big.csv"
     big.write_text("0.1,0.4,-0.3\n" * 20)
     code, _, err = run(capsys, "solve", "--targets", big)
@@ -202,7 +203,7 @@ def test_solving_in_chunks_prints_what_solving_at_once_prints(
     targets.write_text("".join(f"{0.05 * i},0.4,-0.3,1,0,0\n" for i in range(5)))
     argv = ["solve", "--targets", targets] + (["--json"] if as_json else [])
     _, at_once, _ = run(capsys, *argv)
-    monkeypatch.setattr(cli, "_SOLVE_CHUNK", 2)
+    monkeypatch.setattr(cli_solve, "_SOLVE_CHUNK", 2)
     code, chunked, _ = run(capsys, *argv)
     assert code == 0
     if as_json:

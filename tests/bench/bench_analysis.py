@@ -119,14 +119,17 @@ def main() -> str:
         try:
             if not os.environ.get("DISPLAY"):  # as `workbench analyze --pdf` does headless
                 os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
-            from workbench.cli import _write_pdf
+            from workbench.cli.analyze import _write_pdf
+            from workbench.io.geometry import load_part_meshes
+
+            meshes = load_part_meshes(layout)
 
             class _Quiet:
                 def __call__(self, *a, **k):
                     pass
 
             t_pdf, _ = _best(lambda: _write_pdf(results, layout, Path(tmp) / "r.pdf",
-                                                _Quiet()), 1)
+                                                _Quiet(), meshes), 1)
             size = (Path(tmp) / "r.pdf").stat().st_size
             lines.append(f"| PDF report with {n_cells} renderings | {t_pdf:.2f} s "
                          f"({size / 1e6:.1f} MB) |")
