@@ -141,9 +141,9 @@ def test_the_compiled_chain_equals_the_numpy_reference(arm):
 
     q = _random_postures()
     ref = _forward_right(arm, q)
-    lu, lf, _, _, _, h2g_rot, h2g_t = arm.kernel_args
+    kernel = arm.kernel
     elbow, wrist, grasp = np.empty((len(q), 3)), np.empty((len(q), 3)), np.empty((len(q), 4, 4))
-    swivel.forward_batch(lu, lf, h2g_rot, h2g_t, q, elbow, wrist, grasp)
+    swivel.forward_batch(kernel, q, elbow, wrist, grasp)
     np.testing.assert_allclose(elbow, ref.elbow, atol=1e-12)
     np.testing.assert_allclose(wrist, ref.wrist, atol=1e-12)
     np.testing.assert_allclose(grasp, ref.grasp, atol=1e-12)
@@ -153,12 +153,12 @@ def test_the_compiled_chain_equals_the_numpy_reference(arm):
         np.testing.assert_allclose(sh, ref.upper_arm[i], atol=1e-12)
         np.testing.assert_allclose(fore, ref.forearm[i], atol=1e-12)
         np.testing.assert_allclose(hand, ref.hand[i, :3, :3], atol=1e-12)
-        tip, wrist_i = swivel._grasp_point(q[i], lu, lf, h2g_rot, h2g_t)
+        tip, wrist_i = swivel._grasp_point(q[i], kernel)
         np.testing.assert_allclose(tip, ref.grasp[i, :3, 3], atol=1e-12)
         np.testing.assert_allclose(wrist_i, ref.wrist[i], atol=1e-12)
-        np.testing.assert_allclose(swivel._grasp_rotation(q[i], h2g_rot), ref.grasp[i, :3, :3],
-                                   atol=1e-12)
-        tip, rot = swivel._chain(q[i], lu, lf, h2g_rot, h2g_t, jac)
+        np.testing.assert_allclose(swivel._grasp_rotation(q[i], kernel.hand2grasp_rotation),
+                                   ref.grasp[i, :3, :3], atol=1e-12)
+        tip, rot = swivel._chain(q[i], kernel, jac)
         np.testing.assert_allclose(tip, ref.grasp[i, :3, 3], atol=1e-12)
         np.testing.assert_allclose(rot, ref.grasp[i, :3, :3], atol=1e-12)
         np.testing.assert_allclose(jac, jacobian(arm, q[i]), atol=1e-10)
@@ -173,7 +173,7 @@ def test_the_compiled_equation_2_equals_the_numpy_reference(arm):
     rng = np.random.default_rng(3)
     wrists = rng.uniform(-0.6, 0.6, (300, 3))
     upper_dir, fore_dir, _ = posture.sensorimotor_estimate(wrists)
-    lu, _, _, _, functional, _, _ = arm.kernel_args
+    lu, functional = arm.kernel.upper_arm_m, arm.kernel.functional_wrist
     q = np.empty(7)
     for w, up, fo in zip(wrists, upper_dir, fore_dir, strict=True):
         elbow = swivel._estimate(w, lu, functional, q)

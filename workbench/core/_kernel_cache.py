@@ -16,7 +16,9 @@ import os
 from pathlib import Path
 
 #: The modules of compiled kernels that call each other, and the modules whose constants
-#: they compile in (numba freezes a global's value into the kernel).
+#: they compile in (numba freezes a global's value into the kernel) or whose structures
+#: they take (``arm.ArmKernel``: the machine code reads its fields by position, and the
+#: cache tells one layout from another by the fields' types alone).
 KERNEL_MODULES = ("swivel", "freedom")
 CONSTANT_MODULES = ("arm",)
 _HERE = Path(__file__).resolve().parent

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,6 +29,7 @@ __all__ = [
     "SOLVABLE_RANGES_DEG",
     "UPPER_LIMITS_DEG",
     "Arm",
+    "ArmKernel",
     "humerus_back_margin",
     "other_shoulder_branch",
     "shoulder_chart_ok",
@@ -151,6 +153,37 @@ def _readonly(a) -> np.ndarray:
     arr = np.array(a, dtype=float)
     arr.setflags(write=False)
     return arr
+
+
+_IDENTITY = _readonly(np.eye(3))
+_ORIGIN = _readonly(np.zeros(3))
+
+
+class ArmKernel(NamedTuple):
+    """An arm as the compiled posture kernels (``swivel``, ``freedom``) take it: one argument
+    whose fields they read by name, where a list of loose lengths and arrays let two of the
+    same type swap silently. Built once per arm (:attr:`Arm.kernel`): floats and read-only
+    C-contiguous arrays, the one field typing numba compiles the kernels for (another, a
+    writable array say, compiles them again).
+
+    numba compiles code that reads these fields by position, and its cache knows the class by
+    name and the fields by type: fields renamed or reordered without changing their types
+    would load stale machine code. So a change here must drop the cached kernels, and
+    ``_kernel_cache`` stamps this module's source for that reason.
+    """
+
+    upper_arm_m: float
+    forearm_m: float
+    lower: np.ndarray  # (7,) joint limits, radians
+    upper: np.ndarray  # (7,)
+    functional_wrist: np.ndarray  # (3,) radians, inside the limits
+    hand2grasp_rotation: np.ndarray  # (3, 3): the grasp frame's axes in the hand frame
+    hand2grasp_offset: np.ndarray  # (3,): the grasp point in the hand frame (m)
+
+    def bare_hand(self) -> ArmKernel:
+        """The same arm with the grasp frame on the hand frame: forward kinematics of the hand
+        itself, for postures that each hold their own grasp (fingers curled by a freedom)."""
+        return self._replace(hand2grasp_rotation=_IDENTITY, hand2grasp_offset=_ORIGIN)
 
 
 @dataclass(frozen=True, eq=False)
@@ -278,12 +311,14 @@ class Arm:
         return np.clip(np.radians(FUNCTIONAL_WRIST_DEG), self.lower[4:], self.upper[4:])
 
     @cached_property
-    def kernel_args(self) -> tuple:
-        """What the compiled posture kernels take, computed once per arm."""
-        return (float(self.upper_arm_m), float(self.forearm_m), self.lower, self.upper,
-                _readonly(self.functional_wrist),
-                _readonly(np.ascontiguousarray(self.hand2grasp[:3, :3])),
-                _readonly(np.ascontiguousarray(self.hand2grasp[:3, 3])))
+    def kernel(self) -> ArmKernel:
+        """What the compiled posture kernels take of this arm, built once."""
+        return ArmKernel(
+            upper_arm_m=float(self.upper_arm_m), forearm_m=float(self.forearm_m),
+            lower=self.lower, upper=self.upper,
+            functional_wrist=_readonly(self.functional_wrist),
+            hand2grasp_rotation=_readonly(np.ascontiguousarray(self.hand2grasp[:3, :3])),
+            hand2grasp_offset=_readonly(np.ascontiguousarray(self.hand2grasp[:3, 3])))
 
     def within_limits(self, q, tol: float = 1e-9) -> np.ndarray:
         """Whether joint angles ``q`` (radians, ``(..., 7)``) are inside the limits: the

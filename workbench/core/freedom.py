@@ -43,17 +43,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
 from workbench.core import swivel
+from workbench.core.arm import ArmKernel
 from workbench.core.swivel import (
     _ALL_MASK,
-    _ARM_MASK,
     _CACHE,
     _estimate,
     _family,
     _grasp_rotation,
+    _hand_family,
     _inside_either,
     _mm,
     _mmt,
@@ -63,7 +65,6 @@ from workbench.core.swivel import (
     _solve_pose,
     _solve_position,
     _wrap,
-    _wrist_coefficients,
     njit,
 )
 from workbench.core.transforms import MIRROR_X, check_unit_vector
@@ -76,6 +77,8 @@ __all__ = [
     "SCALE_SWIVEL",
     "SCALE_WRIST",
     "Freedom",
+    "FreedomTarget",
+    "FreedomTargets",
     "candidates_batch",
     "grasp_frames_batch",
     "solve_free_batch",
@@ -265,9 +268,47 @@ class Freedom:
         return slots, self.cone, self.slide, FLIPS.index(self.flip), axis, pivot
 
 
+class FreedomTargets(NamedTuple):
+    """Targets with freedom as the compiled search takes them, one a row (``posture`` builds
+    them from :meth:`Freedom.spec`): the nominal grasp frame and what the hand may do about
+    it. One argument read by field name, where the loose arrays (seven of them, four of the
+    same shape) could be passed in a wrong order unnoticed."""
+
+    position: np.ndarray  # (n, 3) the nominal grasp point
+    nominal: np.ndarray  # (n, 3, 3) the nominal grasp frame N
+    slots: np.ndarray  # (n, N_PARAMS, 3): per parameter slot (kind, low, high)
+    cone: np.ndarray  # (n,) radians
+    slide: np.ndarray  # (n,) metres either way
+    flip: np.ndarray  # (n,) int: the flip code the grasp allows (0: one way round only)
+    slide_axis: np.ndarray  # (n, 3) unit, the target's frame
+    flex_pivot: np.ndarray  # (n, 3) the knuckle the fingers curl about, hand frame (m)
+
+
+class FreedomTarget(NamedTuple):
+    """One row of :class:`FreedomTargets` (``_target_at``), the fields singular."""
+
+    position: np.ndarray
+    nominal: np.ndarray
+    slots: np.ndarray
+    cone: float
+    slide: float
+    flip: int
+    slide_axis: np.ndarray
+    flex_pivot: np.ndarray
+
+
 # ---------------------------------------------------------------------------------------
 # Compiled: the admissible grasp frames, the cost, the search
 # ---------------------------------------------------------------------------------------
+@njit(cache=_CACHE, inline="always")
+def _target_at(targets, i):
+    """Row ``i`` of ``targets`` (views of its arrays, no copy)."""
+    return FreedomTarget(position=targets.position[i], nominal=targets.nominal[i],
+                         slots=targets.slots[i], cone=targets.cone[i], slide=targets.slide[i],
+                         flip=targets.flip[i], slide_axis=targets.slide_axis[i],
+                         flex_pivot=targets.flex_pivot[i])
+
+
 @njit(cache=_CACHE)
 def _rodrigues(ax, ay, az, angle):
     """Rotation by ``angle`` about the unit axis (ax, ay, az)."""
@@ -298,11 +339,12 @@ def _flipped(nominal, flip):
     return r
 
 
-@njit(cache=_CACHE)
-def _grasp_frame(theta, flip, nominal, position, aux, pos_out):
-    """R(theta) (returned) and p(theta) (into pos_out) of the module docstring. ``aux``
-    (2, 3): the slide axis and the flex pivot (the hand frame)."""
-    r = _flipped(nominal, flip)
+@njit(cache=_CACHE, inline="always")
+def _grasp_frame(target, theta, flip, pos_out):
+    """R(theta) (returned) and p(theta) (into pos_out) of the module docstring, the grasp
+    taken the way round ``flip`` (0, or the target's flip code)."""
+    position, slide_axis = target.position, target.slide_axis
+    r = _flipped(target.nominal, flip)
     if theta[AROUND] != 0.0:
         r = _mm(r, _rot_z(theta[AROUND]))
     tilt = math.hypot(theta[TILT_Y], theta[TILT_Z])
@@ -311,20 +353,30 @@ def _grasp_frame(theta, flip, nominal, position, aux, pos_out):
     if theta[SPIN] != 0.0:
         r = _mm(r, _rot_x(theta[SPIN]))
     for i in range(3):
-        pos_out[i] = position[i] + theta[SLIDE] * aux[0, i]
+        pos_out[i] = position[i] + theta[SLIDE] * slide_axis[i]
     return r
 
 
-@njit(cache=_CACHE)
-def _hand_grasp(theta, h2g_rot, h2g_t, pivot):
-    """The hand-to-grasp transform with the fingers curled by theta[FLEX] more: the grasp
-    frame turned about the hand's radial (x) axis through the knuckle ``pivot``."""
+@njit(cache=_CACHE, inline="always")
+def _hand_grasp(arm, target, theta):
+    """The arm's hand-to-grasp rotation and offset with the fingers curled by theta[FLEX]
+    more than the grasp mode's posture: turned about the hand's radial (x) axis through the
+    knuckle ``target.flex_pivot``."""
     if theta[FLEX] == 0.0:
-        return h2g_rot, h2g_t
+        return arm.hand2grasp_rotation, arm.hand2grasp_offset
     rx = _rot_x(theta[FLEX])
-    rot = _mm(rx, h2g_rot)
-    t = _mv(rx, h2g_t - pivot) + pivot
-    return rot, t
+    pivot = target.flex_pivot
+    return _mm(rx, arm.hand2grasp_rotation), _mv(rx, arm.hand2grasp_offset - pivot) + pivot
+
+
+@njit(cache=_CACHE)
+def _hand_arm(arm, target, theta):
+    """``arm`` holding the grasp with its fingers as ``theta`` curls them (``_hand_grasp``),
+    for the kernels that take a whole arm."""
+    rot, t = _hand_grasp(arm, target, theta)
+    return ArmKernel(upper_arm_m=arm.upper_arm_m, forearm_m=arm.forearm_m, lower=arm.lower,
+                     upper=arm.upper, functional_wrist=arm.functional_wrist,
+                     hand2grasp_rotation=rot, hand2grasp_offset=t)
 
 
 @njit(cache=_CACHE)
@@ -345,39 +397,37 @@ _N_RESIDUALS = 16
 
 
 @njit(cache=_CACHE)
-def _frame_family(theta, flip, nominal, position, aux, lu, lf, lower, upper, functional,
-                  h2g_rot, h2g_t):
+def _frame_family(arm, target, theta, flip):
     """The swivel family of the postures holding grasp frame R(theta) at p(theta): (reachable,
-    elbow flexion, the estimate's swivel, the arm's and the wrist's cos/sin/constant
-    matrices) as ``swivel._family`` and ``_wrist_coefficients`` give them."""
+    the estimate's swivel, the ``swivel.SwivelFamily``)."""
     pos = np.empty(3)
-    rot = _grasp_frame(theta, flip, nominal, position, aux, pos)
-    hr, ht = _hand_grasp(theta, h2g_rot, h2g_t, aux[1])
+    rot = _grasp_frame(target, theta, flip, pos)
+    hr, ht = _hand_grasp(arm, target, theta)
     hand_rot = _mmt(rot, hr)
     wrist = pos - _mv(hand_rot, ht)
     q_est = np.empty(7)
-    elbow_est = _estimate(wrist, lu, functional, q_est)
-    g_fore = np.array([0.0, 0.0, -lf])
-    ok, q3, _, phi_ref, ca, cb, cc = _family(lu, lower[3], upper[3], wrist, g_fore, q_est[3],
-                                             elbow_est)
-    wa, wb, wc = _wrist_coefficients(q3, ca, cb, cc, hand_rot)
-    return ok, q3, phi_ref, ca, cb, cc, wa, wb, wc
+    elbow_est = _estimate(wrist, arm.upper_arm_m, arm.functional_wrist, q_est)
+    g_fore = np.array([0.0, 0.0, -arm.forearm_m])
+    ok, q3, _, phi_ref, ca, cb, cc = _family(arm, wrist, g_fore, q_est[3], elbow_est)
+    return ok, phi_ref, _hand_family(q3, ca, cb, cc, hand_rot)
 
 
 @njit(cache=_CACHE)
-def _posture(theta, delta, flip, nominal, position, aux, lu, lf, lower, upper,
-             functional, h2g_rot, h2g_t, q_out):
+def _posture(arm, target, theta, delta, flip, q_out):
     """The exact posture holding grasp frame R(theta) at p(theta) with the elbow ``delta``
     from the estimate's swivel: (reachable, inside the limits, the estimate's swivel)."""
-    ok, q3, phi_ref, ca, cb, cc, wa, wb, wc = _frame_family(
-        theta, flip, nominal, position, aux, lu, lf, lower, upper, functional, h2g_rot, h2g_t)
-    swivel._angles_at(delta, ca, cb, cc, True, wa, wb, wc, q3, functional, q_out)
-    inside = ok and _inside_either(q_out, lower, upper, _ALL_MASK)
+    ok, phi_ref, family = _frame_family(arm, target, theta, flip)
+    swivel._angles_at(family, delta, q_out)
+    inside = ok and _inside_either(q_out, arm.lower, arm.upper, _ALL_MASK)
     return ok, inside, phi_ref
 
 
-@njit(cache=_CACHE)
-def _residuals(q, delta, theta, theta_ref, cone, slide, functional, lower, upper, r):
+@njit(cache=_CACHE, inline="always")
+def _residuals(arm, target, q, delta, theta, theta_ref, r):
+    """The cost's residuals of posture q (swivel offset ``delta``, grasp parameters
+    ``theta``) into r; returns the cost, their sum of squares (module docstring)."""
+    functional, lower, upper = arm.functional_wrist, arm.lower, arm.upper
+    cone, slide = target.cone, target.slide
     r[0] = delta / SCALE_SWIVEL
     for j in range(3):
         r[1 + j] = (q[4 + j] - functional[j]) / SCALE_WRIST[j]
@@ -512,12 +562,12 @@ _STEP = 1e-5
 
 
 @njit(cache=_CACHE)
-def _optimise(theta0, theta_ref, delta0, flip, free, n_free, slots, cone, slide, nominal,
-              position, aux, lu, lf, lower, upper, functional, h2g_rot, h2g_t,
-              theta_out, q_out):
-    """Levenberg-Marquardt over the free slots and the swivel offset from a start; returns
-    (cost, inside the limits, the estimate's swivel) of the best posture, written to
-    theta_out and q_out. A start inside the limits never leaves them."""
+def _optimise(arm, target, theta0, theta_ref, delta0, flip, free, n_free, theta_out, q_out):
+    """Levenberg-Marquardt over the free slots (``free[:n_free]``) and the swivel offset from
+    a start (theta0, delta0); returns (cost, inside the limits, the estimate's swivel) of the
+    best posture, written to theta_out and q_out. A start inside the limits never leaves
+    them."""
+    slots, cone = target.slots, target.cone
     nv = n_free + 1
     x = np.empty(nv)
     for k in range(n_free):
@@ -528,10 +578,8 @@ def _optimise(theta0, theta_ref, delta0, flip, free, n_free, slots, cone, slide,
     q = np.empty(7)
     r = np.empty(_N_RESIDUALS)
     delta = _unpack(x, free, n_free, theta0, theta)
-    ok, inside, phi = _posture(theta, delta, flip, nominal, position, aux, lu, lf,
-                               lower, upper, functional, h2g_rot, h2g_t, q)
-    cost = _residuals(q, delta, theta, theta_ref, cone, slide, functional, lower, upper, r) \
-        if ok else 1e300
+    ok, inside, phi = _posture(arm, target, theta, delta, flip, q)
+    cost = _residuals(arm, target, q, delta, theta, theta_ref, r) if ok else 1e300
     jac = np.empty((_N_RESIDUALS, nv))
     rk = np.empty(_N_RESIDUALS)
     xk = np.empty(nv)
@@ -546,18 +594,16 @@ def _optimise(theta0, theta_ref, delta0, flip, free, n_free, slots, cone, slide,
                 xk[i] = x[i]
             xk[k] += _STEP
             dk = _unpack(xk, free, n_free, theta0, thk)
-            okk, _, _ = _posture(thk, dk, flip, nominal, position, aux, lu, lf, lower,
-                                 upper, functional, h2g_rot, h2g_t, qk)
+            okk, _, _ = _posture(arm, target, thk, dk, flip, qk)
             if not okk:
                 xk[k] -= 2.0 * _STEP
                 dk = _unpack(xk, free, n_free, theta0, thk)
-                _posture(thk, dk, flip, nominal, position, aux, lu, lf, lower, upper,
-                         functional, h2g_rot, h2g_t, qk)
-                _residuals(qk, dk, thk, theta_ref, cone, slide, functional, lower, upper, rk)
+                _posture(arm, target, thk, dk, flip, qk)
+                _residuals(arm, target, qk, dk, thk, theta_ref, rk)
                 for i in range(_N_RESIDUALS):
                     jac[i, k] = (r[i] - rk[i]) / _STEP
             else:
-                _residuals(qk, dk, thk, theta_ref, cone, slide, functional, lower, upper, rk)
+                _residuals(arm, target, qk, dk, thk, theta_ref, rk)
                 for i in range(_N_RESIDUALS):
                     jac[i, k] = (rk[i] - r[i]) / _STEP
         jtj = jac.T @ jac
@@ -575,10 +621,9 @@ def _optimise(theta0, theta_ref, delta0, flip, free, n_free, slots, cone, slide,
                 xk[k] = x[k] + dx[k]
             _project(xk, free, slots, cone, n_free)
             dk = _unpack(xk, free, n_free, theta0, thk)
-            okk, ink, phik = _posture(thk, dk, flip, nominal, position, aux, lu, lf,
-                                      lower, upper, functional, h2g_rot, h2g_t, qk)
+            okk, ink, phik = _posture(arm, target, thk, dk, flip, qk)
             if okk and (ink or not inside):
-                ck = _residuals(qk, dk, thk, theta_ref, cone, slide, functional, lower, upper, rk)
+                ck = _residuals(arm, target, qk, dk, thk, theta_ref, rk)
                 if ck < cost:
                     gain = cost - ck
                     for k in range(nv):
@@ -601,11 +646,12 @@ def _optimise(theta0, theta_ref, delta0, flip, free, n_free, slots, cone, slide,
 
 
 @njit(cache=_CACHE)
-def _start(flip, g_f, slots, cone, nominal, theta):
+def _start(target, flip, g_f, theta):
     """The paper's start: the grasp frame of the functional wrist, ``g_f``, projected onto
     the admissible set in the order R = N Rz(around) Rcone(tilt) Rx(spin) (for a pinch, the
     paper's x'': the functional x-axis projected onto the plane across the knob)."""
-    n = _flipped(nominal, flip)
+    slots, cone = target.slots, target.cone
+    n = _flipped(target.nominal, flip)
     m = np.empty((3, 3))
     for i in range(3):
         for j in range(3):
@@ -649,40 +695,38 @@ def _grid(kind, lo, hi, periodic_steps, bounded_steps, out):
 
 
 @njit(cache=_CACHE)
-def _frame_best(theta, theta_ref, flip, cone, slide, nominal, position, aux, lu, lf,
-                lower, upper, functional, h2g_rot, h2g_t):
+def _frame_best(arm, target, theta, theta_ref, flip):
     """The most natural in-limit swivel of one grasp frame among the estimate's, the nearest
     in-limit one to it and every 30 deg round: (cost, swivel offset); cost 1e301 if none."""
-    ok, q3, _, ca, cb, cc, wa, wb, wc = _frame_family(
-        theta, flip, nominal, position, aux, lu, lf, lower, upper, functional, h2g_rot, h2g_t)
+    ok, _, family = _frame_family(arm, target, theta, flip)
     if not ok:
         return 1e301, 0.0
+    lower, upper = arm.lower, arm.upper
     q = np.empty(7)
     r = np.empty(_N_RESIDUALS)
     best, best_d = 1e301, 0.0
-    d_near, feasible = swivel._nearest_feasible(ca, cb, cc, True, wa, wb, wc, q3, functional,
-                                                lower, upper, _ALL_MASK, q)
+    d_near, feasible = swivel._nearest_feasible(family, arm, _ALL_MASK, q)
     if feasible:
-        best = _residuals(q, d_near, theta, theta_ref, cone, slide, functional, lower, upper, r)
+        best = _residuals(arm, target, q, d_near, theta, theta_ref, r)
         best_d = d_near
     for k in range(12):
         d = -math.pi + k * math.pi / 6.0
-        swivel._angles_at(d, ca, cb, cc, True, wa, wb, wc, q3, functional, q)
+        swivel._angles_at(family, d, q)
         if not _inside_either(q, lower, upper, _ALL_MASK):
             continue
-        c = _residuals(q, d, theta, theta_ref, cone, slide, functional, lower, upper, r)
+        c = _residuals(arm, target, q, d, theta, theta_ref, r)
         if c < best:
             best, best_d = c, d
     return best, best_d
 
 
 @njit(cache=_CACHE)
-def _sweep(flip, theta_ref, slots, cone, slide, nominal, position, aux, lu, lf, lower,
-           upper, functional, h2g_rot, h2g_t, fine, theta_out):
+def _sweep(arm, target, flip, theta_ref, fine, theta_out):
     """The most natural in-limit posture on a grid over the freedom (the elbow at the
     nearest in-limit swivel of each grasp frame): (cost, found, swivel offset), its slots in
     theta_out. ``fine``: every 15 deg, the cone's rim and the handle's ends too; else every
     30 deg about the free axes only (a start for the search)."""
+    slots, cone = target.slots, target.cone
     arounds, spins, slides = np.empty(24), np.empty(24), np.empty(5)
     na = _grid(slots[AROUND, 0], slots[AROUND, 1], slots[AROUND, 2], 12 if fine else 6,
                5 if fine else 1, arounds)
@@ -707,9 +751,7 @@ def _sweep(flip, theta_ref, slots, cone, slide, nominal, position, aux, lu, lf, 
                     else:
                         ang = 2.0 * math.pi * (it - 1) / 6.0
                         th[TILT_Y], th[TILT_Z] = cone * math.cos(ang), cone * math.sin(ang)
-                    c, d = _frame_best(th, theta_ref, flip, cone, slide, nominal, position,
-                                       aux, lu, lf, lower, upper, functional, h2g_rot,
-                                       h2g_t)
+                    c, d = _frame_best(arm, target, th, theta_ref, flip)
                     if c < best:
                         best, found, best_d = c, True, d
                         theta_out[:] = th
@@ -726,17 +768,17 @@ def _distinct(qa, qb):
 
 
 @njit(cache=_CACHE)
-def _solve_free(lu, lf, lower, upper, functional, h2g_rot, h2g_t, g_fore_f, position, nominal,
-                slots, cone, slide, flip_ok, aux, stage_q, stage_sw, theta_out):
-    """Stages 1-3 for one target with freedom; returns (feasible, flipped, cost, alt_cost)."""
+def _solve_free(arm, g_fore_functional, target, stage_q, stage_sw, theta_out):
+    """Stages 1-3 for one target with freedom (a ``FreedomTarget``); returns (feasible,
+    flipped, cost, alt_cost)."""
     # The functional wrist's posture at the grasp point (position only): its grasp frame is
     # where the paper's stage 3 starts turning the hand from.
     sq = np.empty((3, 7))
     ss = np.empty(3)
-    centre = position.copy()
-    _solve_position(lu, lf, lower, upper, functional, h2g_rot, h2g_t, g_fore_f, centre,
-                    _ARM_MASK, sq, ss)
-    g_f = _grasp_rotation(sq[2], h2g_rot)
+    centre = target.position.copy()
+    _solve_position(arm, arm.functional_wrist, g_fore_functional, centre, sq, ss)
+    g_f = _grasp_rotation(sq[2], arm.hand2grasp_rotation)
+    slots, flip_ok = target.slots, target.flip
     free = np.empty(N_PARAMS, dtype=np.int64)
     n_free = 0
     for s in range(N_PARAMS):
@@ -764,28 +806,23 @@ def _solve_free(lu, lf, lower, upper, functional, h2g_rot, h2g_t, g_fore_f, posi
             break
         for f in range(2 if flip_ok != 0 else 1):
             flip = f * flip_ok
-            _start(flip, g_f, slots, cone, nominal, theta0)
+            _start(target, flip, g_f, theta0)
             for from_sweep in (False, True):
                 if fine and not from_sweep:
                     continue
                 if from_sweep:
-                    _, ok0, d0 = _sweep(flip, theta0, slots, cone, slide, nominal, position,
-                                        aux, lu, lf, lower, upper, functional, h2g_rot, h2g_t,
-                                        fine, th)
+                    _, ok0, d0 = _sweep(arm, target, flip, theta0, fine, th)
                     if not ok0:
                         continue
                 else:  # the swivel nearest the estimate inside the limits (stages 2-3)
                     th[:] = theta0
-                    rot = _grasp_frame(th, flip, nominal, position, aux, pos)
-                    hr, ht = _hand_grasp(th, h2g_rot, h2g_t, aux[1])
-                    feasible0, d0 = _solve_pose(lu, lf, lower, upper, functional, hr, ht,
-                                                pos, rot, _ARM_MASK, _ALL_MASK, sq, ss, False)
+                    rot = _grasp_frame(target, th, flip, pos)
+                    feasible0, d0 = _solve_pose(_hand_arm(arm, target, th), pos, rot, sq, ss,
+                                                False)
                     if not feasible0:
                         d0 = 0.0
-                cost, inside, phi, delta = _optimise(th, theta0, d0, flip, free, n_free,
-                                                     slots, cone, slide, nominal, position,
-                                                     aux, lu, lf, lower, upper, functional,
-                                                     h2g_rot, h2g_t, theta, q)
+                cost, inside, phi, delta = _optimise(arm, target, th, theta0, d0, flip, free,
+                                                     n_free, theta, q)
                 if not inside:
                     continue
                 if n_found < 32:
@@ -803,10 +840,8 @@ def _solve_free(lu, lf, lower, upper, functional, h2g_rot, h2g_t, g_fore_f, posi
             alt_cost = costs[i]
     # The stages: 1-2 of the chosen grasp frame as for any full pose, 3 the chosen posture.
     pos = np.empty(3)
-    rot = _grasp_frame(best_theta, best_flip, nominal, position, aux, pos)
-    hr, ht = _hand_grasp(best_theta, h2g_rot, h2g_t, aux[1])
-    _solve_pose(lu, lf, lower, upper, functional, hr, ht, pos, rot, _ARM_MASK,
-                _ALL_MASK, stage_q, stage_sw, True)
+    rot = _grasp_frame(target, best_theta, best_flip, pos)
+    _solve_pose(_hand_arm(arm, target, best_theta), pos, rot, stage_q, stage_sw, True)
     if best_inside:
         stage_q[2] = best_q
         stage_sw[2] = best_swivel
@@ -815,18 +850,18 @@ def _solve_free(lu, lf, lower, upper, functional, h2g_rot, h2g_t, g_fore_f, posi
 
 
 @njit(cache=_CACHE)
-def solve_free_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t, g_fore_f, positions,
-                     nominals, slots, cones, slides, flips, auxes, stage_q, stage_sw,
-                     feasible, flipped, theta, cost, alt_cost):
-    """Targets with freedom (n, ...) -> stage_q (3, n, 7), stage_sw (3, n), feasible,
-    flipped, theta (n, 5), cost and the runner-up's cost (n,)."""
+def solve_free_batch(arm, g_fore_functional, targets, stage_q, stage_sw, feasible, flipped,
+                     theta, cost, alt_cost):
+    """Targets with freedom (``FreedomTargets``, n of them) of ``arm`` (an ``ArmKernel``;
+    ``g_fore_functional``: its grasp point from the elbow in the forearm frame with the
+    wrist functional) -> stage_q (3, n, 7), stage_sw (3, n), feasible, flipped (the way
+    round chosen: 0 or the target's flip code), theta (n, N_PARAMS), cost and the
+    runner-up's cost (n,)."""
     sq = np.empty((3, 7))
     ss = np.empty(3)
     th = np.empty(N_PARAMS)
-    for i in range(positions.shape[0]):
-        ok, fl, c, ac = _solve_free(lu, lf, lower, upper, functional, h2g_rot, h2g_t,
-                                    g_fore_f, positions[i], nominals[i], slots[i], cones[i],
-                                    slides[i], flips[i], auxes[i], sq, ss, th)
+    for i in range(targets.position.shape[0]):
+        ok, fl, c, ac = _solve_free(arm, g_fore_functional, _target_at(targets, i), sq, ss, th)
         feasible[i] = ok
         flipped[i] = fl
         cost[i] = c
@@ -838,33 +873,32 @@ def solve_free_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t, g_fore_f,
 
 
 @njit(cache=_CACHE)
-def grasp_frames_batch(nominals, positions, auxes, flips, theta, rot_out, pos_out):
-    """The grasp frames R(theta), p(theta) of solved targets (for errors and reports)."""
+def grasp_frames_batch(targets, flips, theta, rot_out, pos_out):
+    """The grasp frames R(theta), p(theta) of solved targets (``FreedomTargets``; ``flips``:
+    the way round each was taken), for errors and reports."""
     pos = np.empty(3)
-    for i in range(positions.shape[0]):
-        rot_out[i] = _grasp_frame(theta[i], flips[i], nominals[i], positions[i], auxes[i],
-                                  pos)
+    for i in range(targets.position.shape[0]):
+        rot_out[i] = _grasp_frame(_target_at(targets, i), theta[i], flips[i], pos)
         pos_out[i] = pos
 
 
-
 @njit(cache=_CACHE)
-def candidates_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t, position, nominal,
-                     aux, cone, slide, theta_ref, thetas, flips, deltas, q_out,
-                     cost_out, inside_out):
-    """Postures over a grid of the freedom (thetas (K, 6), flips (K,)) and of swivel offsets
-    from each frame's estimate (deltas (D,)): q_out (K, D, 7), their naturalness costs and
-    whether each is inside the limits (K, D): the candidates a collision-free search tries,
-    most natural first."""
+def candidates_batch(arm, targets, theta_ref, thetas, flips, deltas, q_out, cost_out,
+                     inside_out):
+    """Postures over a grid of the freedom (thetas (K, 6), flips (K,): the way round; one
+    row of ``targets`` for each, the target they vary) and of swivel offsets from each
+    frame's estimate (deltas (D,)): q_out (K, D, 7), their naturalness costs and whether
+    each is inside the limits (K, D): the candidates a collision-free search tries, most
+    natural first."""
     r = np.empty(_N_RESIDUALS)
+    lower, upper = arm.lower, arm.upper
     for k in range(thetas.shape[0]):
-        ok, q3, _, ca, cb, cc, wa, wb, wc = _frame_family(
-            thetas[k], flips[k], nominal, position, aux, lu, lf, lower, upper, functional,
-            h2g_rot, h2g_t)
+        target = _target_at(targets, k)
+        ok, _, family = _frame_family(arm, target, thetas[k], flips[k])
         for d in range(deltas.shape[0]):
             q = q_out[k, d]
-            swivel._angles_at(deltas[d], ca, cb, cc, True, wa, wb, wc, q3, functional, q)
+            swivel._angles_at(family, deltas[d], q)
             inside = ok and _inside_either(q, lower, upper, _ALL_MASK)
             inside_out[k, d] = inside
-            cost_out[k, d] = _residuals(q, deltas[d], thetas[k], theta_ref, cone, slide,
-                                        functional, lower, upper, r) if ok else 1e301
+            cost_out[k, d] = _residuals(arm, target, q, deltas[d], thetas[k], theta_ref,
+                                        r) if ok else 1e301

@@ -402,22 +402,13 @@ def sensorimotor_estimate(wrist_m: np.ndarray):
 # ---------------------------------------------------------------------------------------
 # Stages 1-3: the closed-form kernels (workbench.core.swivel), per kind of target
 # ---------------------------------------------------------------------------------------
-_ARM_MASK = np.array([True, True, True, True, False, False, False])
-_ALL_MASK = np.ones(7, dtype=bool)
-
-
-def _arm_args(arm: Arm):
-    return arm.kernel_args
-
-
 def _stage_buffers(n: int):
     return np.empty((3, n, 7)), np.empty((3, n)), np.zeros(n, dtype=bool)
 
 
 def _solve_poses(arm: Arm, positions: np.ndarray, rotations: np.ndarray):
     stage_q, stage_sw, feasible = _stage_buffers(len(positions))
-    swivel.solve_pose_batch(*_arm_args(arm), positions, rotations, _ARM_MASK, _ALL_MASK,
-                            stage_q, stage_sw, feasible)
+    swivel.solve_pose_batch(arm.kernel, positions, rotations, stage_q, stage_sw, feasible)
     return stage_q, stage_sw, feasible
 
 
@@ -448,24 +439,19 @@ def _solve_free(arm: Arm, t: _TargetArrays, idx: np.ndarray):
     """Axis, perpendicular and grasp targets: the most natural posture the hand's freedom
     allows (``workbench.core.freedom``); an axis target is a grasp whose spin is free, a
     perpendicular one a grasp free to turn about the rod and to spin."""
-    lu, lf, lower, upper, functional, h2g_rot, h2g_t = _arm_args(arm)
+    kernel = arm.kernel
     m = len(idx)
-    g_fore = FOREARM2HAND @ wrist_rotation(functional) @ h2g_t
-    g_fore[2] -= lf
+    g_fore = FOREARM2HAND @ wrist_rotation(kernel.functional_wrist) @ kernel.hand2grasp_offset
+    g_fore[2] -= kernel.forearm_m
     stage_q, stage_sw, feasible = _stage_buffers(m)
     flipped = np.zeros(m, dtype=np.int64)
     theta = np.zeros((m, _freedom.N_PARAMS))
     cost, alt_cost = np.empty(m), np.empty(m)
-    args = (lu, lf, lower, upper, functional, h2g_rot, h2g_t, np.ascontiguousarray(g_fore))
-    swivel_args = (np.ascontiguousarray(t.position[idx]), np.ascontiguousarray(t.nominal[idx]),
-                   np.ascontiguousarray(t.slots[idx]), np.ascontiguousarray(t.cone[idx]),
-                   np.ascontiguousarray(t.slide[idx]), np.ascontiguousarray(t.flip[idx]),
-                   np.ascontiguousarray(t.aux[idx]))
-    _freedom.solve_free_batch(*args, *swivel_args, stage_q, stage_sw, feasible, flipped,
+    targets = t.freedom_targets(idx)
+    _freedom.solve_free_batch(kernel, g_fore, targets, stage_q, stage_sw, feasible, flipped,
                               theta, cost, alt_cost)
     rot, pos = np.empty((m, 3, 3)), np.empty((m, 3))
-    _freedom.grasp_frames_batch(swivel_args[1], swivel_args[0], swivel_args[6], flipped, theta,
-                                rot, pos)
+    _freedom.grasp_frames_batch(targets, flipped, theta, rot, pos)
     return (stage_q, stage_sw, feasible), (flipped, theta, cost, alt_cost, rot, pos)
 
 
@@ -499,14 +485,15 @@ def _solve_positions(arm: Arm, positions: np.ndarray):
     """Position-only targets: the wrist stays functional (paper, section 3.3: no orientation
     vector) and the elbow swivel family of the grasp point is searched in closed form; where
     no swivel works, the fixed wrist nearest the functional one that lets one work."""
-    lu, lf, lower, upper, functional, h2g_rot, h2g_t = _arm_args(arm)
-    wrists = np.ascontiguousarray(np.vstack([functional, _wrist_candidates(arm)]))
-    g_fores = np.einsum("ij,kjl,l->ki", FOREARM2HAND, wrist_rotation(wrists), h2g_t)
-    g_fores[:, 2] -= lf
+    kernel = arm.kernel
+    wrists = np.ascontiguousarray(np.vstack([kernel.functional_wrist, _wrist_candidates(arm)]))
+    g_fores = np.einsum("ij,kjl,l->ki", FOREARM2HAND, wrist_rotation(wrists),
+                        kernel.hand2grasp_offset)
+    g_fores[:, 2] -= kernel.forearm_m
     stage_q, stage_sw, feasible = _stage_buffers(len(positions))
-    swivel.solve_position_batch(lu, lf, lower, upper, wrists, h2g_rot, h2g_t,
-                                np.ascontiguousarray(g_fores), positions, _ARM_MASK, stage_q,
-                                stage_sw, feasible)
+    swivel.solve_position_batch(
+        kernel, swivel.FixedWrists(angles=wrists, grasp_from_elbow=np.ascontiguousarray(g_fores)),
+        positions, stage_q, stage_sw, feasible)
     return stage_q, stage_sw, feasible
 
 
@@ -548,9 +535,8 @@ def final_adjustment(arm: Arm, q0, target: Target, max_iter: int = 100,
     rotation = target.rotation if target.rotation is not None else np.eye(3)
     vector = target.axis if target.axis is not None else (
         target.perpendicular_to if target.perpendicular_to is not None else np.zeros(3))
-    lu, lf, lower, upper, _, h2g_rot, h2g_t = _arm_args(arm)
     q = np.empty(7)
-    it = swivel.final_adjustment(lu, lf, lower, upper, h2g_rot, h2g_t, kind,
+    it = swivel.final_adjustment(arm.kernel, kind,
                                  np.ascontiguousarray(target.position, dtype=float),
                                  np.ascontiguousarray(rotation, dtype=float),
                                  np.ascontiguousarray(vector, dtype=float),
@@ -579,11 +565,12 @@ class _TargetArrays:
     rotation: np.ndarray  # (n, 3, 3), identity where not a pose or grasp
     vector: np.ndarray  # (n, 3): the axis or the perpendicular_to, zero otherwise
     nominal: np.ndarray = None  # (n, 3, 3)
-    slots: np.ndarray = None  # (n, 5, 3)
+    slots: np.ndarray = None  # (n, N_PARAMS, 3)
     cone: np.ndarray = None  # (n,)
     slide: np.ndarray = None  # (n,)
     flip: np.ndarray = None  # (n,) int: Freedom.spec's flip code
-    aux: np.ndarray = None  # (n, 2, 3): the slide axis and the flex pivot (hand frame)
+    slide_axis: np.ndarray = None  # (n, 3)
+    flex_pivot: np.ndarray = None  # (n, 3): the knuckle the fingers curl about (hand frame)
     freedoms: list = None  # (n,) Freedom or None, as given (target frame)
 
     def __post_init__(self):
@@ -593,7 +580,7 @@ class _TargetArrays:
             self.slots = np.zeros((n, _freedom.N_PARAMS, 3))
             self.cone, self.slide = np.zeros(n), np.zeros(n)
             self.flip = np.zeros(n, dtype=np.int64)
-            self.aux = np.zeros((n, 2, 3))
+            self.slide_axis, self.flex_pivot = np.zeros((n, 3)), np.zeros((n, 3))
             self.freedoms = [None] * n
 
     def target(self, i: int) -> Target:
@@ -608,8 +595,17 @@ class _TargetArrays:
 
     def set_freedom(self, i: int, freedom: Freedom) -> None:
         self.freedoms[i] = freedom
-        (self.slots[i], self.cone[i], self.slide[i], self.flip[i], self.aux[i, 0],
-         self.aux[i, 1]) = freedom.spec()
+        (self.slots[i], self.cone[i], self.slide[i], self.flip[i], self.slide_axis[i],
+         self.flex_pivot[i]) = freedom.spec()
+
+    def freedom_targets(self, idx: np.ndarray) -> _freedom.FreedomTargets:
+        """Targets ``idx`` (an integer array: rows may repeat) as the compiled freedom
+        search takes them: each field indexed, hence a C-contiguous copy."""
+        idx = np.asarray(idx, dtype=np.intp)
+        return _freedom.FreedomTargets(
+            position=self.position[idx], nominal=self.nominal[idx], slots=self.slots[idx],
+            cone=self.cone[idx], slide=self.slide[idx], flip=self.flip[idx],
+            slide_axis=self.slide_axis[idx], flex_pivot=self.flex_pivot[idx])
 
 
 def _as_arrays(targets, side: str) -> _TargetArrays:
@@ -714,7 +710,7 @@ def solve_many(arm: Arm, targets, adjust: bool = True) -> SolutionBatch:
                 e.position[idx], e.rotation[idx], e.vector[idx] = gpos, rot, rot[:, :, 0]
         stage_q[:, idx], stage_sw[:, idx], feasible[idx] = res
     # Each target's hand: the arm's, or with the fingers curled as the freedom chose.
-    h2g = _flexed_hand2grasp(arm, theta, t.aux[:, 1])
+    h2g = _flexed_hand2grasp(arm, theta, t.flex_pivot)
     q = stage_q[2].copy()
     pos_err, ori_err, _ = _check(arm, q, e, h2g)
     converged = feasible & (pos_err <= POSITION_TOL_M) & (ori_err <= ORIENTATION_TOL_DEG)
@@ -769,12 +765,10 @@ def _forward_points(arm: Arm, q: np.ndarray, hand2grasp: np.ndarray | None = Non
     m = len(q)
     elbow, wrist, grasp = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 4, 4))
     if hand2grasp is None:
-        _, _, _, _, _, h2g_rot, h2g_t = _arm_args(arm)
-        swivel.forward_batch(arm.upper_arm_m, arm.forearm_m, h2g_rot, h2g_t,
-                             np.ascontiguousarray(q), elbow, wrist, grasp)
+        swivel.forward_batch(arm.kernel, np.ascontiguousarray(q), elbow, wrist, grasp)
         return elbow, wrist, grasp
-    swivel.forward_batch(arm.upper_arm_m, arm.forearm_m, np.eye(3), np.zeros(3),
-                         np.ascontiguousarray(q), elbow, wrist, grasp)  # the hand frames
+    swivel.forward_batch(arm.kernel.bare_hand(), np.ascontiguousarray(q), elbow, wrist,
+                         grasp)  # the hand frames
     return elbow, wrist, grasp @ hand2grasp
 
 
@@ -811,21 +805,19 @@ def _solve_one_pose(arm: Arm, target: Target) -> Solution:
         position, rotation = MIRROR_X @ position, mirror_rotation(rotation)
     position = np.ascontiguousarray(position)
     rotation = np.ascontiguousarray(rotation)
-    lu, lf, lower, upper, functional, h2g_rot, h2g_t = _arm_args(arm)
+    kernel = arm.kernel
     stage_q, stage_sw = np.empty((4, 7)), np.empty(4)
     elbow, wrist, grasp, errors = np.empty((4, 3)), np.empty((4, 3)), np.empty((4, 4, 4)), \
         np.empty(3)
-    feasible = swivel.solve_pose_one(lu, lf, lower, upper, functional, h2g_rot, h2g_t,
-                                     position, rotation, stage_q, stage_sw, elbow, wrist,
-                                     grasp, errors)
+    feasible = swivel.solve_pose_one(kernel, position, rotation, stage_q, stage_sw, elbow,
+                                     wrist, grasp, errors)
     converged = feasible and errors[0] <= POSITION_TOL_M \
         and np.degrees(errors[1]) <= ORIENTATION_TOL_DEG
     iterations = 0
     if not converged:  # stage 4
         stage_q[3], iterations, converged = final_adjustment(
             arm, stage_q[2], Target(position=position, rotation=rotation))
-        swivel.pose_report(lu, lf, h2g_rot, h2g_t, stage_q, position, rotation, elbow,
-                           wrist, grasp, errors)
+        swivel.pose_report(kernel, stage_q, position, rotation, elbow, wrist, grasp, errors)
         stage_sw[3] = errors[2]
     q = stage_q[3]
     pos_err, ori_err = float(errors[0]), float(np.degrees(errors[1]))
@@ -871,9 +863,7 @@ def swivel_postures(arm: Arm, grasp, swivel_deg) -> tuple[np.ndarray, np.ndarray
     sw = np.radians(np.atleast_1d(np.asarray(swivel_deg, dtype=float)))
     q = np.empty((len(sw), 7))
     inside = np.zeros(len(sw), dtype=bool)
-    lu, lf, lower, upper, functional, h2g_rot, h2g_t = _arm_args(arm)
-    swivel.swivel_postures_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t, pos,
-                                 np.ascontiguousarray(rot), sw, q, inside)
+    swivel.swivel_postures_batch(arm.kernel, pos, np.ascontiguousarray(rot), sw, q, inside)
     return np.degrees(q), inside
 
 
@@ -966,12 +956,8 @@ def candidate_postures(arm: Arm, target: Target, solution: Solution,
     q = np.empty((k, d, 7))
     cost = np.empty((k, d))
     inside = np.zeros((k, d), dtype=bool)
-    lu, lf, lower, upper, functional, h2g_rot, h2g_t = _arm_args(arm)
-    _freedom.candidates_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t,
-                              np.ascontiguousarray(t.position[0]),
-                              np.ascontiguousarray(t.nominal[0]),
-                              np.ascontiguousarray(t.aux[0]), float(t.cone[0]),
-                              float(t.slide[0]), np.ascontiguousarray(chosen, dtype=float),
+    per_frame = t.freedom_targets(np.zeros(k, dtype=int))  # the one target, a row a frame
+    _freedom.candidates_batch(arm.kernel, per_frame, np.ascontiguousarray(chosen, dtype=float),
                               thetas, flip_of, deltas, q, cost, inside)
     ki, di = np.nonzero(inside)
     order = np.argsort(cost[ki, di], kind="stable")
@@ -979,10 +965,7 @@ def candidate_postures(arm: Arm, target: Target, solution: Solution,
     q_sel = q[ki, di]
     rot = np.empty((k, 3, 3))
     gpos = np.empty((k, 3))
-    _freedom.grasp_frames_batch(np.broadcast_to(t.nominal[0], (k, 3, 3)).copy(),
-                                np.broadcast_to(t.position[0], (k, 3)).copy(),
-                                np.broadcast_to(t.aux[0], (k, 2, 3)).copy(), flip_of,
-                                thetas, rot, gpos)
+    _freedom.grasp_frames_batch(per_frame, flip_of, thetas, rot, gpos)
     turn = np.degrees(rotation_angle(rot[ki], chosen_rot[None]))
     elbows, wrists, _ = _forward_points(arm, q_sel)
     sw = _swivel_deg(elbows, wrists)
@@ -992,7 +975,7 @@ def candidate_postures(arm: Arm, target: Target, solution: Solution,
         swivel_change_deg=(sw - chosen_sw + 180.0) % 360.0 - 180.0,
         turn_deg=turn, slide_mm=(thetas[ki, _freedom.SLIDE] - chosen[_freedom.SLIDE]) * 1000,
         flipped=flip_of[ki] != chosen_flip, flex=thetas[ki, _freedom.FLEX], arm=arm,
-        pivot=t.aux[0, 1].copy(), frame=ki)
+        pivot=t.flex_pivot[0].copy(), frame=ki)
 
 
 def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None) -> Solution:
@@ -1028,7 +1011,7 @@ def stage_errors(arm: Arm, target: Target, solution: Solution) -> tuple[np.ndarr
         n = len(t.kind)
         rot, pos = np.empty((n, 3, 3)), np.empty((n, 3))
         _freedom.grasp_frames_batch(
-            t.nominal, t.position, t.aux, np.full(n, solution.flip_code, np.int64),
+            t.freedom_targets(np.arange(n)), np.full(n, solution.flip_code, np.int64),
             np.broadcast_to(solution.freedom_theta, (n, _freedom.N_PARAMS)).copy(), rot, pos)
         t.kind[:] = _POSE
         t.rotation, t.position = rot, pos

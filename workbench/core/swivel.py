@@ -19,6 +19,7 @@ Right-arm shoulder frame, metres and radians throughout.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit as _numba_njit
@@ -31,10 +32,20 @@ _kernel_cache.drop_stale_caches()  # before any kernel is loaded from numba's ca
 
 def njit(**options):
     """numba's ``njit`` with the GIL released inside the kernels (``nogil``): they touch no
-    Python object, and the GUI thread must run while an analysis is in its worker thread."""
+    Python object, and the GUI thread must run while an analysis is in its worker thread.
+
+    The kernels pass structures (``arm.ArmKernel``, ``SwivelFamily``, ``freedom.
+    FreedomTarget``), and a call of a compiled function takes and releases a reference to
+    every array its arguments hold, read or not (an atomic operation each): the helpers of
+    the innermost loops therefore take only the arrays they read (``_inside_either``: the
+    limits, not the arm), and the freedom search's small ones are compiled into their
+    callers (``inline="always"``), where a call would cost more than their work.
+    """
     return _numba_njit(nogil=True, **options)
 
 __all__ = [
+    "FixedWrists",
+    "SwivelFamily",
     "solve_pose_batch",
     "solve_position_batch",
     "swivel_angle_batch",
@@ -43,6 +54,41 @@ __all__ = [
 _CACHE = True
 _ARC_INSET = 1e-6  # the arcs' ends are approached to within this from inside (rad)
 _LIMIT_TOL = 1e-12
+
+
+class SwivelFamily(NamedTuple):
+    """The postures that keep one target, as functions of the swivel offset ``delta``
+    (module docstring): the upper arm's rotation ``R_sh(delta) = cos(delta) arm_cos +
+    sin(delta) arm_sin + arm_const`` with the elbow at ``elbow_flexion``, and where the
+    hand's rotation is given the wrist's ``R_w(delta)`` likewise; where it is not (a
+    position-only target), the wrist stays at ``wrist_fixed``, ``None`` otherwise. Built in
+    the kernels (``_hand_family``, ``_solve_position``); read by ``_angles_at`` and
+    ``_nearest_feasible``.
+
+    The two are told apart by the type of ``wrist_fixed`` (None or an array), not by a
+    flag: numba compiles each kernel that reads a family once for either, without the other's
+    branch and as small as the positional code it replaces (a flag read at run time kept
+    both branches, too big for the compiler to inline the angles into the swivel scan).
+    """
+
+    elbow_flexion: float
+    arm_cos: np.ndarray  # (3, 3)
+    arm_sin: np.ndarray
+    arm_const: np.ndarray
+    wrist_cos: np.ndarray  # (3, 3); unread where the wrist is fixed
+    wrist_sin: np.ndarray
+    wrist_const: np.ndarray
+    wrist_fixed: np.ndarray | None  # (3,) radians, or None: the hand's rotation is given
+
+
+class FixedWrists(NamedTuple):
+    """Wrist postures a target without an orientation is solved with (``_solve_position``),
+    one a row, nearest the functional one first: their angles (radians) and, for each, the
+    grasp point from the elbow in the forearm frame (``_family``'s ``g_fore``)."""
+
+    angles: np.ndarray  # (K, 3)
+    grasp_from_elbow: np.ndarray  # (K, 3), metres
+
 
 # -- small 3-vector and 3x3 helpers --------------------------------------------------------
 @njit(cache=_CACHE)
@@ -230,13 +276,14 @@ def _grasp_rotation(q, h2g_rot):
 
 
 @njit(cache=_CACHE)
-def _grasp_point(q, lu, lf, h2g_rot, h2g_t):
+def _grasp_point(q, arm):
     """Grasp point and wrist centre of posture q."""
+    lu, lf = arm.upper_arm_m, arm.forearm_m
     sh, fore, hand = _segment_rotations(q)
     p = np.empty(3)
     for i in range(3):
         p[i] = -lu * sh[i, 2] - lf * fore[i, 2]
-    return p + _mv(hand, h2g_t), p
+    return p + _mv(hand, arm.hand2grasp_offset), p
 
 
 # -- stage 1: the sensorimotor estimate (Eqs. 1-2) -----------------------------------------
@@ -324,11 +371,12 @@ def _elbow_for_distance(lu, g_fore, dist, lo, hi, prefer):
 
 
 @njit(cache=_CACHE)
-def _family(lu, lo3, hi3, point, g_fore, q3_pref, elbow_est):
+def _family(arm, point, g_fore, q3_pref, elbow_est):
     """The swivel family of point G: (ok, q3, n, phi_ref, A, B, C) with
     R_sh(delta) = cos(delta) A + sin(delta) B + C, delta = 0 at the estimate's swivel."""
+    lu = arm.upper_arm_m
     dist = math.sqrt(_dot(point, point))
-    q3, ok = _elbow_for_distance(lu, g_fore, dist, lo3, hi3, q3_pref)
+    q3, ok = _elbow_for_distance(lu, g_fore, dist, arm.lower[3], arm.upper[3], q3_pref)
     e_ua = np.array([0.0, 0.0, -lu])
     g_ua = e_ua + _mv(_rot_x(q3), g_fore)
     n = point / max(dist, 1e-12)
@@ -354,13 +402,16 @@ def _family(lu, lo3, hi3, point, g_fore, q3_pref, elbow_est):
 
 
 @njit(cache=_CACHE)
-def _wrist_coefficients(q3, coef_a, coef_b, coef_c, hand_rot):
-    """R_w(delta) = C^T Rx(q3)^T R_sh(delta)^T R_hand, as cos/sin/constant matrices."""
+def _hand_family(q3, coef_a, coef_b, coef_c, hand_rot):
+    """The family of a target whose hand rotation ``hand_rot`` is given: the wrist follows
+    the swivel, R_w(delta) = C^T Rx(q3)^T R_sh(delta)^T R_hand as cos/sin/constant
+    matrices."""
     left = _mtm(_forearm2hand(), _rot_x(-q3))
     wa = _mm(left, _mtm(coef_a, hand_rot))
     wb = _mm(left, _mtm(coef_b, hand_rot))
     wc = _mm(left, _mtm(coef_c, hand_rot))
-    return wa, wb, wc
+    return SwivelFamily(elbow_flexion=q3, arm_cos=coef_a, arm_sin=coef_b, arm_const=coef_c,
+                        wrist_cos=wa, wrist_sin=wb, wrist_const=wc, wrist_fixed=None)
 
 
 @njit(cache=_CACHE)
@@ -369,14 +420,24 @@ def _entry(ca, cb, cc, i, j, c, s):
 
 
 @njit(cache=_CACHE)
-def _angles_at(delta, ca, cb, cc, has_hand, wa, wb, wc, q3, wrist_fixed, out):
-    """Joint angles of the family at swivel offset ``delta`` (only the entries read)."""
+def _angles_at(family, delta, out):
+    """Joint angles of the family at swivel offset ``delta`` into ``out``."""
+    _family_angles(family, delta, out, family.wrist_fixed)
+
+
+@njit(cache=_CACHE)
+def _family_angles(family, delta, out, wrist_fixed):
+    """The body of ``_angles_at`` (only the entries read), ``wrist_fixed`` being
+    ``family.wrist_fixed`` passed on its own: numba drops a branch that an argument's type
+    rules out (``is None``) before compiling, which it does not do for a field."""
+    ca, cb, cc = family.arm_cos, family.arm_sin, family.arm_const
     c, s = math.cos(delta), math.sin(delta)
     out[0] = math.atan2(-_entry(ca, cb, cc, 1, 2, c, s), _entry(ca, cb, cc, 2, 2, c, s))
     out[1] = -math.asin(_clip1(_entry(ca, cb, cc, 0, 2, c, s)))
     out[2] = math.atan2(-_entry(ca, cb, cc, 0, 1, c, s), _entry(ca, cb, cc, 0, 0, c, s))
-    out[3] = q3
-    if has_hand:
+    out[3] = family.elbow_flexion
+    if wrist_fixed is None:
+        wa, wb, wc = family.wrist_cos, family.wrist_sin, family.wrist_const
         out[4] = math.atan2(_entry(wa, wb, wc, 0, 1, c, s), _entry(wa, wb, wc, 1, 1, c, s))
         out[5] = math.asin(_clip1(_entry(wa, wb, wc, 2, 1, c, s)))
         out[6] = math.atan2(-_entry(wa, wb, wc, 2, 0, c, s), _entry(wa, wb, wc, 2, 2, c, s))
@@ -478,16 +539,17 @@ _SPEC_Q6 = (1, 2, 0, -1.0, 2, 2, 1.0)  # atan2(-Rw20, Rw22)
 
 
 @njit(cache=_CACHE)
-def _nearest_feasible(ca, cb, cc, has_hand, wa, wb, wc, q3, wrist_fixed, lower, upper,
-                      mask, q_out):
-    """The swivel offset nearest 0 with every masked joint inside its limits.
+def _nearest_feasible(family, arm, mask, q_out):
+    """The swivel offset nearest 0 with every masked joint inside the arm's limits.
 
     Returns (delta, feasible) and writes the joint angles there into q_out; when no offset
     is feasible, delta = 0 and q_out holds the (out-of-limit) posture at the estimate.
     """
-    _angles_at(0.0, ca, cb, cc, has_hand, wa, wb, wc, q3, wrist_fixed, q_out)
+    lower, upper = arm.lower, arm.upper
+    _angles_at(family, 0.0, q_out)
     if _inside_either(q_out, lower, upper, mask):
         return 0.0, True
+    ca, cb, cc = family.arm_cos, family.arm_sin, family.arm_const
     roots = np.empty(64)
     k = 0
     # q1 = -asin(R02) = asin(-R02): the spec's sign -1 reads -R02, so the bounds are q1's own
@@ -506,7 +568,8 @@ def _nearest_feasible(ca, cb, cc, has_hand, wa, wb, wc, q3, wrist_fixed, lower, 
                         -cb[1, 2] + HUMERUS_BACK_TILT * cb[2, 2],
                         -cc[1, 2] + HUMERUS_BACK_TILT * cc[2, 2] + HUMERUS_BACK_LIMIT,
                         roots, k)
-    if has_hand:
+    if family.wrist_fixed is None:  # the wrist follows the swivel: its limits are arcs too
+        wa, wb, wc = family.wrist_cos, family.wrist_sin, family.wrist_const
         if mask[4]:
             k = _entry_roots(wa, wb, wc, _SPEC_Q4, lower[4], upper[4], roots, k)
         if mask[5]:
@@ -529,52 +592,50 @@ def _nearest_feasible(ca, cb, cc, has_hand, wa, wb, wc, q3, wrist_fixed, lower, 
             break
         delta = cands[best]
         cands[best] = 1e300 + 1.0  # tried
-        _angles_at(delta, ca, cb, cc, has_hand, wa, wb, wc, q3, wrist_fixed, trial)
+        _angles_at(family, delta, trial)
         if _inside_either(trial, lower, upper, mask):
             q_out[:] = trial
             return delta, True
     return 0.0, False
 
 
+#: The joints each stage keeps inside their limits: stage 2 the arm's four (the wrist
+#: unmoved), stage 3 all seven.
 _ARM_MASK = np.array([True, True, True, True, False, False, False])
 _ALL_MASK = np.ones(7, dtype=np.bool_)
 
 
 @njit(cache=_CACHE)
-def _solve_pose(lu, lf, lower, upper, functional, h2g_rot, h2g_t, position, grasp_rot,
-                arm_mask, all_mask, stage_q, stage_sw, record=True):
-    """Stages 1-3 for one full-pose target. stage_q (3, 7) and stage_sw (3,) receive the
-    estimate, the humeral-rotation check and the wrist alignment (stage 2 only when
-    ``record``); returns (feasible, delta)."""
-    hand_rot = _mmt(grasp_rot, h2g_rot)
-    wrist = position - _mv(hand_rot, h2g_t)
-    elbow_est = _estimate(wrist, lu, functional, stage_q[0])
-    g_fore = np.array([0.0, 0.0, -lf])
-    ok, q3, n, phi_ref, ca, cb, cc = _family(lu, lower[3], upper[3], wrist, g_fore,
-                                             stage_q[0, 3], elbow_est)
-    wa, wb, wc = _wrist_coefficients(q3, ca, cb, cc, hand_rot)
+def _solve_pose(arm, position, grasp_rot, stage_q, stage_sw, record=True):
+    """Stages 1-3 for one full-pose target of ``arm`` (an ``arm.ArmKernel``). stage_q (3, 7)
+    and stage_sw (3,) receive the estimate, the humeral-rotation check (the arm's joints
+    only) and the wrist alignment (all seven; stage 2 only when ``record``); returns
+    (feasible, delta)."""
+    functional = arm.functional_wrist
+    hand_rot = _mmt(grasp_rot, arm.hand2grasp_rotation)
+    wrist = position - _mv(hand_rot, arm.hand2grasp_offset)
+    elbow_est = _estimate(wrist, arm.upper_arm_m, functional, stage_q[0])
+    g_fore = np.array([0.0, 0.0, -arm.forearm_m])
+    ok, q3, n, phi_ref, ca, cb, cc = _family(arm, wrist, g_fore, stage_q[0, 3], elbow_est)
+    family = _hand_family(q3, ca, cb, cc, hand_rot)
     a, b = _swivel_basis(n)
     stage_sw[0] = math.atan2(_dot(elbow_est, b), _dot(elbow_est, a))
     if record:
-        d2, _ = _nearest_feasible(ca, cb, cc, True, wa, wb, wc, q3, functional, lower, upper,
-                                  arm_mask, stage_q[1])
+        d2, _ = _nearest_feasible(family, arm, _ARM_MASK, stage_q[1])
         stage_q[1, 4:] = functional
         stage_sw[1] = phi_ref + d2
-    d3, feasible = _nearest_feasible(ca, cb, cc, True, wa, wb, wc, q3, functional, lower,
-                                     upper, all_mask, stage_q[2])
+    d3, feasible = _nearest_feasible(family, arm, _ALL_MASK, stage_q[2])
     stage_sw[2] = phi_ref + d3
     return feasible and ok, d3
 
 
 @njit(cache=_CACHE)
-def solve_pose_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t, positions, rotations,
-                     arm_mask, all_mask, stage_q, stage_sw, feasible):
+def solve_pose_batch(arm, positions, rotations, stage_q, stage_sw, feasible):
     """Full-pose targets (n, 3), (n, 3, 3) -> stage_q (3, n, 7), stage_sw (3, n), feasible."""
     sq = np.empty((3, 7))
     ss = np.empty(3)
     for i in range(positions.shape[0]):
-        ok, _ = _solve_pose(lu, lf, lower, upper, functional, h2g_rot, h2g_t, positions[i],
-                            rotations[i], arm_mask, all_mask, sq, ss)
+        ok, _ = _solve_pose(arm, positions[i], rotations[i], sq, ss)
         feasible[i] = ok
         for k in range(3):
             stage_q[k, i] = sq[k]
@@ -582,13 +643,12 @@ def solve_pose_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t, positions
 
 
 @njit(cache=_CACHE)
-def pose_report(lu, lf, h2g_rot, h2g_t, stage_q, position, rotation, elbow, wrist, grasp,
-                errors):
+def pose_report(arm, stage_q, position, rotation, elbow, wrist, grasp, errors):
     """What a solution reports of its stages (stage_q (4, 7), the last the final posture):
     the forward kinematics of each into elbow, wrist (4, 3) and grasp (4, 4, 4), and into
     ``errors`` (3,) the final posture's position error (m), orientation error (rad) for the
     full-pose target ``position``, ``rotation``, and its swivel about the wrist (rad)."""
-    forward_batch(lu, lf, h2g_rot, h2g_t, stage_q, elbow, wrist, grasp)
+    forward_batch(arm, stage_q, elbow, wrist, grasp)
     kind = np.zeros(1, np.int64)
     pos_err, ori_err = np.empty(1), np.empty(1)
     task_errors_batch(kind, position.reshape(1, 3), rotation.reshape(1, 3, 3),
@@ -600,38 +660,37 @@ def pose_report(lu, lf, h2g_rot, h2g_t, stage_q, position, rotation, elbow, wris
 
 
 @njit(cache=_CACHE)
-def solve_pose_one(lu, lf, lower, upper, functional, h2g_rot, h2g_t, position, rotation,
-                   stage_q, stage_sw, elbow, wrist, grasp, errors):
+def solve_pose_one(arm, position, rotation, stage_q, stage_sw, elbow, wrist, grasp, errors):
     """One full-pose target in one call (``posture.solve``): stages 1-3 into stage_q (4, 7)
     and stage_sw (4,), the third copied as the final posture, and :func:`pose_report` of
     them; returns feasible (stage 4 is the caller's where it is not enough)."""
-    feasible, _ = _solve_pose(lu, lf, lower, upper, functional, h2g_rot, h2g_t, position,
-                              rotation, _ARM_MASK, _ALL_MASK, stage_q[:3], stage_sw[:3])
+    feasible, _ = _solve_pose(arm, position, rotation, stage_q[:3], stage_sw[:3])
     stage_q[3] = stage_q[2]
-    pose_report(lu, lf, h2g_rot, h2g_t, stage_q, position, rotation, elbow, wrist, grasp,
-                errors)
+    pose_report(arm, stage_q, position, rotation, elbow, wrist, grasp, errors)
     stage_sw[3] = errors[2]
     return feasible
 
 
 @njit(cache=_CACHE)
-def _solve_position(lu, lf, lower, upper, wrist_q, h2g_rot, h2g_t, g_fore, p, arm_mask,
-                    stage_q, stage_sw):
-    """One position-only target with the wrist fixed at ``wrist_q``; returns feasible.
+def _solve_position(arm, wrist_q, g_fore, p, stage_q, stage_sw):
+    """One position-only target with the wrist fixed at ``wrist_q`` (``g_fore``: its grasp
+    point from the elbow, ``FixedWrists``); returns feasible.
 
     Eq. 2 sees the wrist centre, estimated by one fixed-point step from the grasp point."""
-    dummy = np.zeros((3, 3))
+    lu = arm.upper_arm_m
     q_first = np.empty(7)
     _estimate(p, lu, wrist_q, q_first)
-    g1, w1 = _grasp_point(q_first, lu, lf, h2g_rot, h2g_t)
+    g1, w1 = _grasp_point(q_first, arm)
     wrist = p - (g1 - w1)
     elbow_est = _estimate(wrist, lu, wrist_q, stage_q[0])
-    ok, q3, n, phi_ref, ca, cb, cc = _family(lu, lower[3], upper[3], p, g_fore,
-                                             stage_q[0, 3], elbow_est)
+    ok, q3, n, phi_ref, ca, cb, cc = _family(arm, p, g_fore, stage_q[0, 3], elbow_est)
     a, b = _swivel_basis(n)
     stage_sw[0] = math.atan2(_dot(elbow_est, b), _dot(elbow_est, a))
-    d, feas = _nearest_feasible(ca, cb, cc, False, dummy, dummy, dummy, q3, wrist_q,
-                                lower, upper, arm_mask, stage_q[1])
+    unused = np.zeros((3, 3))
+    family = SwivelFamily(elbow_flexion=q3, arm_cos=ca, arm_sin=cb, arm_const=cc,
+                          wrist_cos=unused, wrist_sin=unused, wrist_const=unused,
+                          wrist_fixed=wrist_q)
+    d, feas = _nearest_feasible(family, arm, _ARM_MASK, stage_q[1])
     stage_q[2] = stage_q[1]
     stage_sw[1] = phi_ref + d
     stage_sw[2] = phi_ref + d
@@ -639,20 +698,19 @@ def _solve_position(lu, lf, lower, upper, wrist_q, h2g_rot, h2g_t, g_fore, p, ar
 
 
 @njit(cache=_CACHE)
-def solve_position_batch(lu, lf, lower, upper, wrists, h2g_rot, h2g_t, g_fores, positions,
-                         arm_mask, stage_q, stage_sw, feasible):
+def solve_position_batch(arm, wrists, positions, stage_q, stage_sw, feasible):
     """Position-only targets: the swivel family of the grasp point with the wrist fixed,
-    trying the fixed wrists ``wrists`` (K, 3) in order (their elbow-to-grasp vectors
-    ``g_fores`` (K, 3)) until one admits an in-limit swivel. Stage 1 stays the estimate with
-    the first wrist (the functional position)."""
+    trying the fixed wrists ``wrists`` (a ``FixedWrists``) in order until one admits an
+    in-limit swivel. Stage 1 stays the estimate with the first wrist (the functional
+    position)."""
+    angles, g_fores = wrists.angles, wrists.grasp_from_elbow
     sq = np.empty((3, 7))
     ss = np.empty(3)
     for i in range(positions.shape[0]):
         p = positions[i]
         feasible[i] = False
-        for k in range(wrists.shape[0]):
-            ok = _solve_position(lu, lf, lower, upper, wrists[k], h2g_rot, h2g_t, g_fores[k],
-                                 p, arm_mask, sq, ss)
+        for k in range(angles.shape[0]):
+            ok = _solve_position(arm, angles[k], g_fores[k], p, sq, ss)
             if k == 0:
                 stage_q[0, i] = sq[0]
                 stage_sw[0, i] = ss[0]
@@ -679,11 +737,13 @@ def swivel_angle_batch(elbows, points, out):
 
 
 @njit(cache=_CACHE)
-def forward_batch(lu, lf, h2g_rot, h2g_t, q, elbow, wrist, grasp):
+def forward_batch(arm, q, elbow, wrist, grasp):
     """Forward kinematics of postures q (m, 7): elbow, wrist (m, 3) and grasp (m, 4, 4).
 
     The chain of docs/kinematics.md written out in scalars (no temporaries: this runs for
     every stage of every target)."""
+    lu, lf = arm.upper_arm_m, arm.forearm_m
+    h2g_rot, h2g_t = arm.hand2grasp_rotation, arm.hand2grasp_offset
     for i in range(q.shape[0]):
         c0, s0 = math.cos(q[i, 0]), math.sin(q[i, 0])
         c1, s1 = math.cos(q[i, 1]), math.sin(-q[i, 1])
@@ -755,32 +815,30 @@ def task_errors_batch(kind, positions, rotations, vectors, grasp, pos_err, ori_e
 
 
 @njit(cache=_CACHE)
-def swivel_postures_batch(lu, lf, lower, upper, functional, h2g_rot, h2g_t, position,
-                          grasp_rot, swivels, q_out, inside):
+def swivel_postures_batch(arm, position, grasp_rot, swivels, q_out, inside):
     """Postures keeping the grasp frame (position, grasp_rot) with the elbow at each swivel
     angle of ``swivels`` (radians, 0 = lowest, + lateral): q_out (K, 7), inside (K,)."""
-    hand_rot = _mmt(grasp_rot, h2g_rot)
-    wrist = position - _mv(hand_rot, h2g_t)
+    hand_rot = _mmt(grasp_rot, arm.hand2grasp_rotation)
+    wrist = position - _mv(hand_rot, arm.hand2grasp_offset)
     n = _unit(wrist.copy())
     a, b = _swivel_basis(n)
-    g_fore = np.array([0.0, 0.0, -lf])
+    g_fore = np.array([0.0, 0.0, -arm.forearm_m])
     q_est = np.empty(7)
+    q3_mid = 0.5 * (arm.lower[3] + arm.upper[3])
     for k in range(swivels.shape[0]):
         elbow_dir = math.cos(swivels[k]) * a + math.sin(swivels[k]) * b
-        ok, q3, _, _, ca, cb, cc = _family(lu, lower[3], upper[3], wrist, g_fore,
-                                           0.5 * (lower[3] + upper[3]), elbow_dir)
-        wa, wb, wc = _wrist_coefficients(q3, ca, cb, cc, hand_rot)
-        _angles_at(0.0, ca, cb, cc, True, wa, wb, wc, q3, functional, q_est)
-        q_out[k] = q_est
-        inside[k] = ok and _inside_either(q_est, lower, upper, _ALL_MASK)
+        ok, q3, _, _, ca, cb, cc = _family(arm, wrist, g_fore, q3_mid, elbow_dir)
+        _angles_at(_hand_family(q3, ca, cb, cc, hand_rot), 0.0, q_est)
+        inside[k] = ok and _inside_either(q_est, arm.lower, arm.upper, _ALL_MASK)
         q_out[k] = q_est
 
 
 # -- stage 4: the final adjustment (Eqs. 3-4), compiled ------------------------------------
 @njit(cache=_CACHE)
-def _chain(q, lu, lf, h2g_rot, h2g_t, jac):
+def _chain(q, arm, jac):
     """Forward kinematics and the geometric Jacobian (6, 7) of the grasp frame into ``jac``;
     returns the grasp position and rotation."""
+    lu, lf = arm.upper_arm_m, arm.forearm_m
     rx0 = _rot_x(q[0])
     sh = _mm(_mm(rx0, _rot_y(-q[1])), _rot_z(q[2]))
     fore = _mm(sh, _rot_x(q[3]))
@@ -790,8 +848,8 @@ def _chain(q, lu, lf, h2g_rot, h2g_t, jac):
     after_pron = _mm(hand0, _rot_z(-q[4]))
     after_flex = _mm(after_pron, _rot_x(q[5]))
     hand = _mm(after_flex, _rot_y(q[6]))
-    grasp_rot = _mm(hand, h2g_rot)
-    tip = wrist + _mv(hand, h2g_t)
+    grasp_rot = _mm(hand, arm.hand2grasp_rotation)
+    tip = wrist + _mv(hand, arm.hand2grasp_offset)
     axes = np.empty((7, 3))
     axes[0, 0], axes[0, 1], axes[0, 2] = 1.0, 0.0, 0.0
     axes[1] = -rx0[:, 1]
@@ -902,13 +960,14 @@ def _min_norm_step(rows, err, m, lo, hi):
 
 
 @njit(cache=_CACHE)
-def final_adjustment(lu, lf, lower, upper, h2g_rot, h2g_t, kind, position, rotation, vector,
-                     q0, max_iter, max_step, tol_p, tol_r, q_out):
+def final_adjustment(arm, kind, position, rotation, vector, q0, max_iter, max_step, tol_p,
+                     tol_r, q_out):
     """Stage 4 for one target: returns the iterations taken; the posture goes to q_out.
 
     For a full pose the paper's two passes: position and x-axis, then the full orientation.
     A stall (no progress of 0.05 mm in 4 steps) ends a pass: the target is out of reach or
     beyond the limits, and the best posture seen is kept."""
+    lower, upper = arm.lower, arm.upper
     q = np.empty(7)
     for j in range(7):
         q[j] = min(max(q0[j], lower[j]), upper[j])
@@ -923,7 +982,7 @@ def final_adjustment(lu, lf, lower, upper, h2g_rot, h2g_t, kind, position, rotat
         best_score = 1e300
         stall = 0
         while it < max_iter:
-            tip, grasp_rot = _chain(q, lu, lf, h2g_rot, h2g_t, jac)
+            tip, grasp_rot = _chain(q, arm, jac)
             m = _task_error(kind, full, position, rotation, vector, tip, grasp_rot, jac, err,
                             rows)
             pos_e = math.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2)
