@@ -18,7 +18,7 @@ Three layouts, each a product, its interaction points and the 5F / 50M / 95M man
 - ``seated_console.json``: a seated control desk with throttle levers, a trim lever, a
   joystick, a grab handle, buttons and a knob.
 
-Primitives are fitted to the parts' own triangles with ``workbench.core.primitives.
+Primitives are fitted to the parts' own triangles with ``workbench.core.fitting.
 fit_primitive`` where the part is a plain shape (knobs, dials, buttons, the cap and the
 bottle: the faces of the grip surface are picked by position, as a designer would pick them)
 and then snapped to 0.1 mm and 0.001 in the axis (the tessellation's own error is ~0.02 mm);
@@ -50,9 +50,10 @@ for _p in (REPO, TOOLS):
 import make_assets as A  # noqa: E402
 
 from workbench.core.arm import JOINT_NAMES, Arm  # noqa: E402
+from workbench.core.fitting import fit_primitive  # noqa: E402
 from workbench.core.grasps import grasp_constraint, grasp_size_m  # noqa: E402
 from workbench.core.posture import Target, solve  # noqa: E402
-from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, fit_primitive  # noqa: E402
+from workbench.core.primitives import Box, Cylinder, PushPoint, Rod  # noqa: E402
 from workbench.core.scene import (  # noqa: E402
     HandGrasp,
     InteractionPoint,
