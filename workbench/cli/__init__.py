@@ -26,10 +26,9 @@ from workbench.cli._common import (
     _silence_stdout,
 )
 from workbench.cli.analyze import _cmd_analyze
-from workbench.cli.solve import MAX_TARGETS, MAX_TARGETS_FILE_BYTES, _cmd_solve
+from workbench.cli.solve import _cmd_solve
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_CLOSED_PIPE", "EXIT_OK", "MAX_TARGETS", "MAX_TARGETS_FILE_BYTES",
-           "UsageError", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_CLOSED_PIPE", "EXIT_OK", "UsageError", "main"]
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -390,8 +390,7 @@ def _better(a: HandResult, b: HandResult) -> tuple[HandResult, str]:
                 h.rula.arm_wrist_score, warnings, float(np.linalg.norm(sol.wrist)))
 
     ka, kb = key(a), key(b)
-    best, other = (a, b) if ka <= kb else (b, a)
-    kbest, kother = key(best), key(other)
+    (best, kbest), (other, kother) = ((a, ka), (b, kb)) if ka <= kb else ((b, kb), (a, ka))
     if kbest[0] != kother[0]:
         why = (f"the {best.hand} hand reaches it; the {other.hand} is "
                f"{kother[1]:.0f} mm short")

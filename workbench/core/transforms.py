@@ -73,15 +73,11 @@ def check_unit_vector(value, name: str) -> np.ndarray:
     return unit / float(np.linalg.norm(unit))
 
 
-#: ``np.allclose``'s relative tolerance against the identity, written out (the test runs
-#: for every target of every solve; allclose's generality costs 20 us of a 60 us solve).
-_ORTHONORMAL_SLACK = ROTATION_TOL + 1e-5 * np.eye(3)
-
-
 def _is_orthonormal(rot: np.ndarray, tol: float) -> bool:
-    """``np.allclose(rot @ rot.T, I, atol=tol)``."""
-    slack = _ORTHONORMAL_SLACK if tol == ROTATION_TOL else tol + 1e-5 * np.eye(3)
-    return bool((np.abs(rot @ rot.T - _IDENTITY) <= slack).all())
+    """``np.allclose(rot @ rot.T, I, atol=tol)`` written out (numpy's relative 1e-5 on the
+    diagonal): it runs for every target of every solve, and allclose's generality cost
+    20 us of a 60 us solve."""
+    return bool((np.abs(rot @ rot.T - _IDENTITY) <= tol + 1e-5 * _IDENTITY).all())
 
 
 def _mirrors(rot: np.ndarray) -> bool:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench.core.scene import MESH_UNITS_TO_M
+from workbench.core.scene_items import MESH_UNITS_TO_M
 
 #: Wall-clock limit for one load in a child process (s): STEP and IGES through cascadio,
 #: the pymeshlab formats. A 1.3M-face mesh loads in pymeshlab in about 5 s; the bundled
