@@ -17,8 +17,9 @@ The exit status is 1 when any case broke the contract, hung or crashed the loade
         [--step 20] [--hang 120] [--keep DIR]
 
 ``--step`` sets the number of cases for the formats read in a child process (STEP, IGES
-and pymeshlab's 3DS, COLLADA, VRML, X3D, OpenCTM: 0.5-1 s a case); it defaults to a tenth
-of N. Ctrl+C prints the table so far.
+and pymeshlab's 3DS, COLLADA, VRML, X3D, OpenCTM: about 0.05 s a case, forked by the
+standing worker, but 0.3 s for a STEP that loads); it defaults to a tenth
+of N. The formats take turns, a case each; Ctrl+C or SIGTERM prints the table so far.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import json
 import queue
 import random
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -123,7 +125,12 @@ class Loader:
 # The campaign
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def campaign(args) -> int:
+    signal.signal(signal.SIGTERM, _interrupt)  # kill -TERM prints the table so far, too
     rng = random.Random(args.seed)
     folder = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="fuzz-meshes-"))
     folder.mkdir(parents=True, exist_ok=True)
@@ -135,12 +142,14 @@ def campaign(args) -> int:
     loader = Loader()
     chatter: list[str] = []
     started = time.monotonic()
+    sources = {fmt: seeds[fmt].read_bytes() for fmt in formats}
+    budget = {fmt: args.step if fmt in CHILD_FORMATS else args.n for fmt in formats}
     try:
-        for fmt in formats:
-            source = seeds[fmt].read_bytes()
-            n = args.step if fmt in CHILD_FORMATS else args.n
-            for i in range(n):
-                how, data = mutate(rng, source, fmt)
+        # Round by round, one case of each format, so a campaign stopped early (Ctrl+C,
+        # SIGTERM) has covered every format alike.
+        for i in range(max(budget.values(), default=0)):
+            for fmt in (f for f in formats if i < budget[f]):
+                how, data = mutate(rng, sources[fmt], fmt)
                 path = folder / f"{fmt}_case{seeds[fmt].suffix}"
                 path.write_bytes(data)
                 answer = loader.ask(fmt, path, args.hang)

@@ -766,7 +766,8 @@ def test_loader_worker_needs_no_workbench():
         elif isinstance(node, ast.ImportFrom) and node.module:
             imported.add(node.module.split(".")[0])
     assert "workbench" not in imported
-    assert imported <= {"__future__", "json", "sys", "resource", "importlib", "pathlib",
+    assert imported <= {"__future__", "json", "os", "select", "signal", "sys", "resource",
+                        "importlib", "pathlib", "ctypes",
                         "numpy", "pymeshlab", "fast_simplification"}  # fmt: skip
 
 

@@ -3,7 +3,12 @@
 Every native reader that can crash (cascadio for STEP and IGES, pymeshlab) runs through
 here. The child may crash, hang, print anything or allocate without end; this side only
 ever raises the caller's error (a ``MeshError`` naming the file) or hands the result file
-to the caller's reader. Three limits bound a child:
+to the caller's reader. On Linux the child is forked by the *standing worker*
+(``_loader_worker.py --serve``, started at the first job and ended with this process),
+which has imported numpy and the readers once: that saves the 0.3-0.5 s an interpreter
+and its imports cost each job. Elsewhere, or if the standing worker was killed, a job
+runs in a process of its own, as the worker's protocol is the same. Three limits bound a
+child:
 
 - a wall-clock timeout enforced with :func:`subprocess.run`, which kills the child when
   it expires, so a hung reader costs at most ``timeout_s`` and never the application;
@@ -24,17 +29,21 @@ prints its parse statistics to stdout): never to the application's own output.
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import json
 import math
 import os
 import pathlib
+import queue
 import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable
-from typing import TypeVar
+from typing import Protocol, TypeVar
 
 from workbench.io import _loader_worker as _protocol
 
@@ -66,9 +75,13 @@ _NEAR_LIMIT = 0.8
 T = TypeVar("T")
 
 
+def _standard_argv(job_file: str) -> list[str]:
+    return [sys.executable, str(_WORKER), job_file]
+
+
 def _worker_argv(job_file: str) -> list[str]:
     """The command that runs one job; a function so tests can swap in another child."""
-    return [sys.executable, str(_WORKER), job_file]
+    return _standard_argv(job_file)
 
 
 def describe_memory(limit_bytes: int) -> str:
@@ -134,8 +147,7 @@ def run_job(
             json.dump(job, f)
         log_file = os.path.join(tmp, "output.txt")
         try:
-            with open(log_file, "wb") as log:
-                code, peak = _wait(_worker_argv(job_file), log, timeout_s)
+            code, peak = _wait(job_file, log_file, timeout_s)
         except subprocess.TimeoutExpired:
             raise error(
                 f"the {what} did not finish within {timeout_s:g} s and was stopped; the "
@@ -165,25 +177,203 @@ def _peak_bytes(pid: int) -> int:
     return 0
 
 
-def _wait(argv: list[str], log, timeout_s: float) -> tuple[int, int]:
-    """Run the child to its end or its timeout; return its exit status and peak memory.
+def _wait(job_file: str, log_file: str, timeout_s: float) -> tuple[int, int]:
+    """Run the job's child to its end or its timeout; return its exit status and peak memory.
 
     Raises ``subprocess.TimeoutExpired`` after killing a child that ran out of time.
     """
     deadline = time.monotonic() + timeout_s
     peak = 0
-    with subprocess.Popen(
-        argv, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT
-    ) as child:
+    child = _start(job_file, log_file)
+    try:
         while True:
             peak = max(peak, _peak_bytes(child.pid))
+            code = child.wait(max(0.0, min(_POLL_S, deadline - time.monotonic())))
+            if code is not None:
+                return code, peak
+            if time.monotonic() >= deadline:
+                child.kill()
+                child.wait(None)
+                raise subprocess.TimeoutExpired(job_file, timeout_s)
+    finally:
+        child.close()
+
+
+def _start(job_file: str, log_file: str) -> _Child:
+    """The job's child: forked by the standing worker for the worker's own jobs, or a
+    process of its own for a child a test swapped in."""
+    argv = _worker_argv(job_file)
+    if argv == _standard_argv(job_file) and (standing := _standing_worker()) is not None:
+        try:
+            return standing.start(job_file, log_file)
+        except _WorkerLost:
+            pass  # it died (or was killed): this job runs in a process of its own
+    return _Process(argv, log_file)
+
+
+class _Child(Protocol):
+    pid: int
+
+    def wait(self, timeout: float | None) -> int | None:
+        """The exit status (negative: the signal), or None if still running after ``timeout``."""
+
+    def kill(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class _Process:
+    """A child started as a process of its own."""
+
+    def __init__(self, argv: list[str], log_file: str) -> None:
+        with open(log_file, "wb") as log:
+            self._popen = subprocess.Popen(
+                argv, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT
+            )
+        self.pid = self._popen.pid
+
+    def wait(self, timeout: float | None) -> int | None:
+        try:
+            return self._popen.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def kill(self) -> None:
+        self._popen.kill()
+
+    def close(self) -> None:
+        if self._popen.poll() is None:
+            self._popen.kill()
+        self._popen.wait()
+
+
+class _WorkerLost(Exception):
+    """The standing worker ended, so it cannot start or report a child."""
+
+
+class _Forked:
+    """A child the standing worker forked; the worker reports its exit status."""
+
+    def __init__(self, worker: _StandingWorker, pid: int) -> None:
+        self._worker = worker
+        self.pid = pid
+        self._code: int | None = None
+
+    def wait(self, timeout: float | None) -> int | None:
+        if self._code is None:
+            self._code = self._worker.exit_code(self.pid, timeout)
+        return self._code
+
+    def kill(self) -> None:
+        if self._code is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.pid, signal.SIGKILL)
+
+    def close(self) -> None:
+        if self.wait(0) is None:
+            self.kill()
+            self.wait(None)
+
+
+class _StandingWorker:
+    """``_loader_worker.py --serve``: the libraries imported once, a child forked per job.
+
+    Thread-safe: jobs from several threads share it. It ends when this process does (its
+    stdin closes), and kills any child still running then.
+    """
+
+    def __init__(self) -> None:
+        self._process = subprocess.Popen(
+            [*_standard_argv("--serve")],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,  # Ctrl+C in a terminal stops the job, not the worker
+        )
+        self._owner = os.getpid()
+        self._lock = threading.Lock()
+        self._changed = threading.Condition()
+        self._started: queue.SimpleQueue[int | str | None] = queue.SimpleQueue()
+        self._exits: dict[int, int] = {}
+        self._alive = True
+        threading.Thread(target=self._read, name="loader-worker", daemon=True).start()
+
+    @property
+    def usable(self) -> bool:
+        return self._alive and self._owner == os.getpid() and self._process.poll() is None
+
+    def start(self, job_file: str, log_file: str) -> _Forked:
+        with self._lock:
+            if not self._alive:
+                raise _WorkerLost
             try:
-                return child.wait(timeout=max(0.0, min(_POLL_S, deadline - time.monotonic()))), peak
-            except subprocess.TimeoutExpired:
-                if time.monotonic() >= deadline:
-                    child.kill()
-                    child.wait()
-                    raise
+                self._process.stdin.write((json.dumps([job_file, log_file]) + "\n").encode())
+                self._process.stdin.flush()
+            except OSError:
+                raise _WorkerLost from None
+            started = self._started.get()
+        if started is None:
+            raise _WorkerLost
+        if isinstance(started, str):
+            raise OSError(started)
+        return _Forked(self, started)
+
+    def exit_code(self, pid: int, timeout: float | None) -> int | None:
+        with self._changed:
+            self._changed.wait_for(lambda: pid in self._exits or not self._alive, timeout)
+            if pid in self._exits:
+                return self._exits.pop(pid)
+            if not self._alive:  # its children died with it (or run on, CPU-limited)
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGKILL)
+                return -signal.SIGKILL
+            return None
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError):
+            self._process.stdin.close()
+        try:
+            self._process.wait(timeout=2)
+        except subprocess.TimeoutExpired:
+            self._process.kill()
+            self._process.wait()
+
+    def _read(self) -> None:
+        for line in self._process.stdout:
+            kind, _, rest = line.decode().strip().partition(" ")
+            if kind == "started":
+                self._started.put(int(rest))
+            elif kind == "failed":
+                self._started.put(f"could not fork a loader: {rest}")
+            elif kind == "exit":
+                pid, code = rest.split()
+                with self._changed:
+                    self._exits[int(pid)] = int(code)
+                    self._changed.notify_all()
+        with self._changed:
+            self._alive = False
+            self._changed.notify_all()
+        self._started.put(None)
+
+
+_standing: _StandingWorker | None = None
+_standing_lock = threading.Lock()
+
+
+def _standing_worker() -> _StandingWorker | None:
+    """The process's standing worker, started at its first job; None off Linux (fork
+    beside other platforms' system libraries is not safe), or where it cannot start."""
+    global _standing
+    if not sys.platform.startswith("linux"):
+        return None
+    with _standing_lock:
+        if _standing is None or not _standing.usable:
+            try:
+                _standing = _StandingWorker()
+            except OSError:
+                return None
+            atexit.register(_standing.close)
+        return _standing
 
 
 def _output_tail(log_file: str) -> str:

@@ -1,4 +1,5 @@
-"""Run one native loader job in a throw-away process: ``python _loader_worker.py job.json``.
+"""Run native loader jobs in throw-away processes: ``python _loader_worker.py job.json``,
+or ``python _loader_worker.py --serve`` for the standing worker that forks one per job.
 
 The native readers crash the whole interpreter on broken input: OpenCASCADE (through
 cascadio) segfaults on a STEP with one misspelt entity name, pymeshlab segfaults, aborts
@@ -26,6 +27,22 @@ Protocol
 - ``{"op": "simplify", "in": ..., "target_faces": ..., "aggression": ...}``: the same by
   fast-simplification (faster; it may stop above the target).
 
+The standing worker
+-------------------
+Starting an interpreter and importing numpy and the library costs 0.3-0.5 s a job, as
+much as reading a STEP part. So the runner keeps one *standing worker* (``--serve``):
+it imports the libraries once, without running any of them, and forks a fresh child
+per job, which sets its limits, runs the job as above and exits. A child that crashes
+or is killed takes nothing with it; the standing worker itself never reads a file. Its
+protocol is a line per message on its stdin and stdout:
+
+- in: ``["<job.json path>", "<output file path>"]`` (JSON), one line per job;
+- out: ``started <pid>`` for each job in the order received (or ``failed <why>`` when
+  no child could be forked), and ``exit <pid> <code>`` when that child ends, ``code``
+  as :mod:`subprocess` gives it (negative: the signal that ended it).
+
+It exits, killing its running children, when its stdin closes (the application ended).
+
 Mesh results are an ``.npz`` with ``vertices_<i>``, ``faces_<i>`` and ``labels``.
 On success the worker exits 0. A problem the library reports is written as JSON
 ``{"message": ...}`` to ``out + ".error.json"`` with exit status
@@ -38,6 +55,9 @@ prints its parse statistics to stdout) goes to the runner, which captures it.
 from __future__ import annotations
 
 import json
+import os
+import select
+import signal
 import sys
 
 EXIT_LOADER_ERROR = 3
@@ -208,8 +228,9 @@ def _simplify(job: dict) -> None:
 _OPS = {"cascadio": _cascadio, "load": _load, "decimate": _decimate, "simplify": _simplify}
 
 
-def main(argv: list[str]) -> None:
-    with open(argv[1], encoding="utf-8") as f:
+def run(job_file: str) -> None:
+    """Run the job in ``job_file`` in this process, which it may end (``sys.exit``)."""
+    with open(job_file, encoding="utf-8") as f:
         job = json.load(f)
     out = job["out"]
     _limit_resources(job)
@@ -226,6 +247,124 @@ def main(argv: list[str]) -> None:
         if isinstance(exc, ImportError):
             _fail(out, f"the library is installed but broken: {message}", EXIT_NO_BACKEND)
         _fail(out, message or type(exc).__name__, EXIT_LOADER_ERROR)
+
+
+# --------------------------------------------------------------------------------------
+# The standing worker
+
+
+def _preload() -> None:
+    """Import what the jobs use, so each forked child starts with it loaded.
+
+    Only imports: a library that starts threads or reads files must not run here, since a
+    forked child has none of its parent's threads. A library that cannot be imported is
+    left for the job to report, with its own message.
+    """
+    import importlib
+
+    loaders = [lambda: importlib.import_module("numpy"), _cascadio_core]
+    loaders += [lambda name=name: importlib.import_module(name)
+                for name in ("pymeshlab", "fast_simplification")]  # fmt: skip
+    for load in loaders:
+        try:
+            load()
+        except Exception:  # the job that needs it says what is wrong
+            pass
+
+
+def _child(job_file: str, output_file: str, inherited: list[int]) -> None:
+    """The forked child: output to ``output_file``, the job run, then exit, never return."""
+    code = 1
+    try:
+        log = os.open(output_file, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        null = os.open(os.devnull, os.O_RDONLY)
+        os.dup2(null, 0)  # over the worker's request pipe
+        os.dup2(log, 1)  # over its answer pipe
+        os.dup2(log, 2)
+        for fd in {log, null, *inherited} - {0, 1, 2}:
+            os.close(fd)
+        run(job_file)
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    except BaseException:  # a child must end here, whatever happened
+        code = 1
+    finally:
+        _flush_c_output()
+        os._exit(code)
+
+
+def _flush_c_output() -> None:
+    """Flush C stdio: ``os._exit`` does not, and OpenCASCADE reports damage on stdout."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except Exception:  # nothing more to save
+        pass
+
+
+def serve() -> None:
+    """The standing worker's loop (see the module's docstring for the protocol)."""
+    _preload()
+    requests, answers = sys.stdin.fileno(), sys.stdout.fileno()
+    watch = hasattr(os, "pidfd_open")
+    running: dict[int, int] = {}  # pid -> its pidfd (or -1 where there are none)
+    pending = b""
+
+    def pidfds(running: dict[int, int]) -> list[int]:
+        return [fd for fd in running.values() if fd >= 0]
+
+    def say(line: str) -> None:
+        os.write(answers, (line + "\n").encode())
+
+    def reap(pid: int) -> None:
+        fd = running.pop(pid)
+        if fd >= 0:
+            os.close(fd)
+        _, status = os.waitpid(pid, 0)
+        say(f"exit {pid} {os.waitstatus_to_exitcode(status)}")
+
+    while True:
+        fds = [requests, *pidfds(running)]
+        timeout = 0.01 if running and not watch else None
+        ready, _, _ = select.select(fds, [], [], timeout)
+        if not watch:  # no pidfds on this platform: look at each child
+            for pid in list(running):
+                done, status = os.waitpid(pid, os.WNOHANG)
+                if done:
+                    running.pop(pid)
+                    say(f"exit {pid} {os.waitstatus_to_exitcode(status)}")
+        for pid, fd in list(running.items()):
+            if fd in ready:
+                reap(pid)
+        if requests not in ready:
+            continue
+        data = os.read(requests, 65536)
+        if not data:
+            break
+        pending += data
+        *lines, pending = pending.split(b"\n")
+        for line in lines:
+            job_file, output_file = json.loads(line)
+            try:
+                pid = os.fork()
+            except OSError as exc:
+                say(f"failed {exc}")
+                continue
+            if pid == 0:
+                _child(job_file, output_file, [requests, answers, *pidfds(running)])
+            running[pid] = os.pidfd_open(pid) if watch else -1
+            say(f"started {pid}")
+    for pid in running:
+        os.kill(pid, signal.SIGKILL)
+
+
+def main(argv: list[str]) -> None:
+    if argv[1:] == ["--serve"]:
+        serve()
+    else:
+        run(argv[1])
 
 
 if __name__ == "__main__":
