@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import threading
 
 import numpy as np
@@ -85,9 +86,11 @@ def test_the_posture_kernels_release_the_gil_for_the_gui_thread():
     ``responsiveness_probe.py``: a timing, not a test.)"""
     from numba.core.registry import CPUDispatcher
 
-    from workbench.core import freedom, swivel
+    from workbench.core import _kernel_cache
 
-    kernels = {name: obj for module in (swivel, freedom) for name, obj in vars(module).items()
+    modules = [importlib.import_module(f"workbench.core.{name}")
+               for name in _kernel_cache.KERNEL_MODULES]  # every module with kernels
+    kernels = {name: obj for module in modules for name, obj in vars(module).items()
                if isinstance(obj, CPUDispatcher)}
     assert {"solve_pose_batch", "solve_free_batch", "solve_position_batch",
             "final_adjustment", "forward_batch", "candidates_batch"} <= set(kernels)

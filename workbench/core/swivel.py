@@ -13,7 +13,8 @@ exact, without search, and an empty set is an exact "unreachable within the limi
 
 The kernels are scalar code compiled by numba: one implementation serves a single solve and
 a batch loop (numpy's per-call overhead on 3x3 arrays would dominate either).
-Right-arm shoulder frame, metres and radians throughout.
+Right-arm shoulder frame, metres and radians throughout. The helpers, the forward kinematics
+and the joint limits are ``arm_kernels``'s, stage 4 ``adjustment``'s.
 """
 
 from __future__ import annotations
@@ -22,26 +23,37 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit as _numba_njit
 
-from workbench.core import _kernel_cache
+# The ``name as name`` imports are re-exports: tests/core/test_kinematics.py and the kernels'
+# GIL test (tests/ui/test_main_window.py) reach them as ``swivel.name``.
+from workbench.core.adjustment import final_adjustment as final_adjustment
+from workbench.core.adjustment import task_errors_batch
 from workbench.core.arm import HUMERUS_BACK_LIMIT, HUMERUS_BACK_TILT, SECOND_BRANCH_FLEXION
-
-_kernel_cache.drop_stale_caches()  # before any kernel is loaded from numba's cache
-
-
-def njit(**options):
-    """numba's ``njit`` with the GIL released inside the kernels (``nogil``): they touch no
-    Python object, and the GUI thread must run while an analysis is in its worker thread.
-
-    The kernels pass structures (``arm.ArmKernel``, ``SwivelFamily``, ``freedom.
-    FreedomTarget``), and a call of a compiled function takes and releases a reference to
-    every array its arguments hold, read or not (an atomic operation each): the helpers of
-    the innermost loops therefore take only the arrays they read (``_inside_either``: the
-    limits, not the arm), and the freedom search's small ones are compiled into their
-    callers (``inline="always"``), where a call would cost more than their work.
-    """
-    return _numba_njit(nogil=True, **options)
+from workbench.core.arm_kernels import (
+    _CACHE,
+    _clip1,
+    _cross,
+    _dot,
+    _forearm2hand,
+    _frame2,
+    _grasp_point,
+    _inside_either,
+    _mm,
+    _mmt,
+    _mtm,
+    _mv,
+    _perpendicular_towards,
+    _rot_x,
+    _shoulder_angles,
+    _swivel_basis,
+    _unit,
+    _wrap,
+    forward_batch,
+    njit,
+)
+from workbench.core.arm_kernels import _chain as _chain
+from workbench.core.arm_kernels import _grasp_rotation as _grasp_rotation
+from workbench.core.arm_kernels import _segment_rotations as _segment_rotations
 
 __all__ = [
     "FixedWrists",
@@ -51,9 +63,7 @@ __all__ = [
     "swivel_angle_batch",
 ]
 
-_CACHE = True
 _ARC_INSET = 1e-6  # the arcs' ends are approached to within this from inside (rad)
-_LIMIT_TOL = 1e-12
 
 
 class SwivelFamily(NamedTuple):
@@ -88,202 +98,6 @@ class FixedWrists(NamedTuple):
 
     angles: np.ndarray  # (K, 3)
     grasp_from_elbow: np.ndarray  # (K, 3), metres
-
-
-# -- small 3-vector and 3x3 helpers --------------------------------------------------------
-@njit(cache=_CACHE)
-def _mm(a, b):
-    out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
-    return out
-
-
-@njit(cache=_CACHE)
-def _mtm(a, b):
-    """a^T b"""
-    out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[0, i] * b[0, j] + a[1, i] * b[1, j] + a[2, i] * b[2, j]
-    return out
-
-
-@njit(cache=_CACHE)
-def _mmt(a, b):
-    """a b^T"""
-    out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i, 0] * b[j, 0] + a[i, 1] * b[j, 1] + a[i, 2] * b[j, 2]
-    return out
-
-
-@njit(cache=_CACHE)
-def _mv(a, v):
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = a[i, 0] * v[0] + a[i, 1] * v[1] + a[i, 2] * v[2]
-    return out
-
-
-@njit(cache=_CACHE)
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-@njit(cache=_CACHE)
-def _cross(a, b):
-    out = np.empty(3)
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    return out
-
-
-@njit(cache=_CACHE)
-def _unit(v):
-    n = math.sqrt(_dot(v, v))
-    return v / n if n > 1e-300 else v
-
-
-@njit(cache=_CACHE)
-def _rot_x(t):
-    c, s = math.cos(t), math.sin(t)
-    out = np.zeros((3, 3))
-    out[0, 0] = 1.0
-    out[1, 1] = c
-    out[1, 2] = -s
-    out[2, 1] = s
-    out[2, 2] = c
-    return out
-
-
-@njit(cache=_CACHE)
-def _rot_y(t):
-    c, s = math.cos(t), math.sin(t)
-    out = np.zeros((3, 3))
-    out[1, 1] = 1.0
-    out[0, 0] = c
-    out[0, 2] = s
-    out[2, 0] = -s
-    out[2, 2] = c
-    return out
-
-
-@njit(cache=_CACHE)
-def _rot_z(t):
-    c, s = math.cos(t), math.sin(t)
-    out = np.zeros((3, 3))
-    out[2, 2] = 1.0
-    out[0, 0] = c
-    out[0, 1] = -s
-    out[1, 0] = s
-    out[1, 1] = c
-    return out
-
-
-@njit(cache=_CACHE)
-def _clip1(x):
-    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
-
-
-@njit(cache=_CACHE)
-def _wrap(a):
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-@njit(cache=_CACHE)
-def _frame2(primary, secondary):
-    """Columns: primary, secondary made orthogonal to it, their cross product."""
-    u1 = _unit(primary)
-    s = secondary - _dot(secondary, u1) * u1
-    u2 = _unit(s)
-    u3 = _cross(u1, u2)
-    out = np.empty((3, 3))
-    for i in range(3):
-        out[i, 0] = u1[i]
-        out[i, 1] = u2[i]
-        out[i, 2] = u3[i]
-    return out
-
-
-@njit(cache=_CACHE)
-def _perpendicular_towards(n, dx, dy, dz):
-    """Unit vector perpendicular to n towards (dx, dy, dz); backwards (-y) if parallel."""
-    d = np.array([dx, dy, dz])
-    a = d - _dot(d, n) * n
-    if math.sqrt(_dot(a, a)) > 1e-6:
-        return _unit(a)
-    back = np.array([0.0, -1.0, 0.0])
-    return _unit(back - _dot(back, n) * n)
-
-
-@njit(cache=_CACHE)
-def _swivel_basis(n):
-    """(a, b): a towards the elbow's lowest point (phi 0), b = a x n (phi +90 deg, lateral)."""
-    a = _perpendicular_towards(n, 0.0, 0.0, -1.0)
-    return a, _cross(a, n)
-
-
-# -- joint angles from rotations ----------------------------------------------------------
-@njit(cache=_CACHE)
-def _shoulder_angles(r, out):
-    out[0] = math.atan2(-r[1, 2], r[2, 2])
-    out[1] = -math.asin(_clip1(r[0, 2]))
-    out[2] = math.atan2(-r[0, 1], r[0, 0])
-
-
-@njit(cache=_CACHE)
-def _wrist_angles(r, out):
-    out[4] = math.atan2(r[0, 1], r[1, 1])
-    out[5] = math.asin(_clip1(r[2, 1]))
-    out[6] = math.atan2(-r[2, 0], r[2, 2])
-
-
-@njit(cache=_CACHE)
-def _forearm2hand():
-    c = np.zeros((3, 3))
-    c[0, 1] = 1.0
-    c[1, 0] = 1.0
-    c[2, 2] = -1.0
-    return c
-
-
-@njit(cache=_CACHE)
-def _wrist_rotation(q4, q5, q6):
-    return _mm(_mm(_rot_z(-q4), _rot_x(q5)), _rot_y(q6))
-
-
-@njit(cache=_CACHE)
-def _segment_rotations(q):
-    """The chain of docs/kinematics.md for posture q: the upper arm's (shoulder), the
-    forearm's and the hand's rotations. ``forward_batch`` writes the same product out in
-    scalars; ``kinematics.forward_many`` is the numpy reference (``tests/core/
-    test_kinematics.py`` pins the three equal)."""
-    sh = _mm(_mm(_rot_x(q[0]), _rot_y(-q[1])), _rot_z(q[2]))
-    fore = _mm(sh, _rot_x(q[3]))
-    hand = _mm(_mm(fore, _forearm2hand()), _wrist_rotation(q[4], q[5], q[6]))
-    return sh, fore, hand
-
-
-@njit(cache=_CACHE)
-def _grasp_rotation(q, h2g_rot):
-    """Grasp-frame rotation of posture q (forward kinematics, rotation only)."""
-    _, _, hand = _segment_rotations(q)
-    return _mm(hand, h2g_rot)
-
-
-@njit(cache=_CACHE)
-def _grasp_point(q, arm):
-    """Grasp point and wrist centre of posture q."""
-    lu, lf = arm.upper_arm_m, arm.forearm_m
-    sh, fore, hand = _segment_rotations(q)
-    p = np.empty(3)
-    for i in range(3):
-        p[i] = -lu * sh[i, 2] - lf * fore[i, 2]
-    return p + _mv(hand, arm.hand2grasp_offset), p
 
 
 # -- stage 1: the sensorimotor estimate (Eqs. 1-2) -----------------------------------------
@@ -445,47 +259,6 @@ def _family_angles(family, delta, out, wrist_fixed):
         out[4] = wrist_fixed[0]
         out[5] = wrist_fixed[1]
         out[6] = wrist_fixed[2]
-
-
-@njit(cache=_CACHE)
-def _back_margin(q):
-    """arm.humerus_back_margin for one posture (>= 0: the upper arm not too far back)."""
-    c1 = math.cos(q[1])
-    return math.sin(q[0]) * c1 + HUMERUS_BACK_TILT * math.cos(q[0]) * c1 + HUMERUS_BACK_LIMIT
-
-
-@njit(cache=_CACHE)
-def _inside(q, lower, upper, mask):
-    for j in range(7):
-        if mask[j] and (q[j] < lower[j] - _LIMIT_TOL or q[j] > upper[j] + _LIMIT_TOL):
-            return False
-    if mask[0] and _back_margin(q) < -_LIMIT_TOL:  # the upper arm too far back (arm.py)
-        return False
-    return True
-
-
-@njit(cache=_CACHE)
-def _inside_either(q, lower, upper, mask):
-    """Whether the posture is inside the masked limits on either shoulder branch; where only
-    the second branch is, ``q`` is rewritten to it.
-
-    One upper-arm frame has two X-Y'-Z'' angle triples, (q0, q1, q2) with |q1| <= 90 deg
-    and (q0 + pi, pi - q1, q2 + pi) (pitfall 13): the same physical arm, so where the first
-    is outside the limits (an abduction beyond 90 deg) the second may be inside."""
-    if _inside(q, lower, upper, mask):
-        return True
-    if not (mask[0] or mask[1] or mask[2]):
-        return False
-    alt = q.copy()
-    alt[0] = _wrap(q[0] + math.pi)
-    alt[1] = _wrap(math.pi - q[1])
-    alt[2] = _wrap(q[2] + math.pi)
-    # The second branch is the chart of the arm raised out to the side above the
-    # horizontal only (arm.shoulder_chart_ok): flexion within +-45 deg there.
-    if abs(alt[0]) <= SECOND_BRANCH_FLEXION and _inside(alt, lower, upper, mask):
-        q[:] = alt
-        return True
-    return False
 
 
 @njit(cache=_CACHE)
@@ -737,84 +510,6 @@ def swivel_angle_batch(elbows, points, out):
 
 
 @njit(cache=_CACHE)
-def forward_batch(arm, q, elbow, wrist, grasp):
-    """Forward kinematics of postures q (m, 7): elbow, wrist (m, 3) and grasp (m, 4, 4).
-
-    The chain of docs/kinematics.md written out in scalars (no temporaries: this runs for
-    every stage of every target)."""
-    lu, lf = arm.upper_arm_m, arm.forearm_m
-    h2g_rot, h2g_t = arm.hand2grasp_rotation, arm.hand2grasp_offset
-    for i in range(q.shape[0]):
-        c0, s0 = math.cos(q[i, 0]), math.sin(q[i, 0])
-        c1, s1 = math.cos(q[i, 1]), math.sin(-q[i, 1])
-        c2, s2 = math.cos(q[i, 2]), math.sin(q[i, 2])
-        # shoulder = Rx(q0) Ry(-q1) Rz(q2)
-        r00, r01, r02 = c1 * c2, -c1 * s2, s1
-        r10 = c0 * s2 + s0 * s1 * c2
-        r11 = c0 * c2 - s0 * s1 * s2
-        r12 = -s0 * c1
-        r20 = s0 * s2 - c0 * s1 * c2
-        r21 = s0 * c2 + c0 * s1 * s2
-        r22 = c0 * c1
-        c3, s3 = math.cos(q[i, 3]), math.sin(q[i, 3])
-        # forearm = shoulder Rx(q3): columns x, c3 y + s3 z, -s3 y + c3 z
-        f01, f02 = c3 * r01 + s3 * r02, -s3 * r01 + c3 * r02
-        f11, f12 = c3 * r11 + s3 * r12, -s3 * r11 + c3 * r12
-        f21, f22 = c3 * r21 + s3 * r22, -s3 * r21 + c3 * r22
-        elbow[i, 0], elbow[i, 1], elbow[i, 2] = -lu * r02, -lu * r12, -lu * r22
-        wrist[i, 0] = elbow[i, 0] - lf * f02
-        wrist[i, 1] = elbow[i, 1] - lf * f12
-        wrist[i, 2] = elbow[i, 2] - lf * f22
-        # hand0 = forearm C: columns (forearm y, forearm x, -forearm z)
-        h0 = ((f01, r00, -f02), (f11, r10, -f12), (f21, r20, -f22))
-        w = _wrist_rotation(q[i, 4], q[i, 5], q[i, 6])
-        for r in range(3):
-            hr0 = h0[r][0] * w[0, 0] + h0[r][1] * w[1, 0] + h0[r][2] * w[2, 0]
-            hr1 = h0[r][0] * w[0, 1] + h0[r][1] * w[1, 1] + h0[r][2] * w[2, 1]
-            hr2 = h0[r][0] * w[0, 2] + h0[r][1] * w[1, 2] + h0[r][2] * w[2, 2]
-            for c in range(3):
-                grasp[i, r, c] = hr0 * h2g_rot[0, c] + hr1 * h2g_rot[1, c] + hr2 * h2g_rot[2, c]
-            grasp[i, r, 3] = wrist[i, r] + hr0 * h2g_t[0] + hr1 * h2g_t[1] + hr2 * h2g_t[2]
-            grasp[i, 3, r] = 0.0
-        grasp[i, 3, 3] = 1.0
-
-
-@njit(cache=_CACHE)
-def task_errors_batch(kind, positions, rotations, vectors, grasp, pos_err, ori_err):
-    """Position error (m) and orientation error (rad) per target kind
-    (0 pose, 1 axis, 2 perpendicular, 3 position)."""
-    for i in range(kind.shape[0]):
-        d0 = positions[i, 0] - grasp[i, 0, 3]
-        d1 = positions[i, 1] - grasp[i, 1, 3]
-        d2 = positions[i, 2] - grasp[i, 2, 3]
-        pos_err[i] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        x = grasp[i, :3, 0]
-        k = kind[i]
-        if k == 0:
-            # angle of R_a^T R_b from its trace and skew part (atan2: exact near zero)
-            tr = 0.0
-            sk = np.zeros(3)
-            rel = np.empty((3, 3))
-            for r in range(3):
-                for c in range(3):
-                    rel[r, c] = (grasp[i, 0, r] * rotations[i, 0, c]
-                                 + grasp[i, 1, r] * rotations[i, 1, c]
-                                 + grasp[i, 2, r] * rotations[i, 2, c])
-            tr = rel[0, 0] + rel[1, 1] + rel[2, 2]
-            sk[0] = rel[2, 1] - rel[1, 2]
-            sk[1] = rel[0, 2] - rel[2, 0]
-            sk[2] = rel[1, 0] - rel[0, 1]
-            ori_err[i] = math.atan2(0.5 * math.sqrt(_dot(sk, sk)), 0.5 * (tr - 1.0))
-        elif k == 1:
-            cr = _cross(x, vectors[i])
-            ori_err[i] = math.atan2(math.sqrt(_dot(cr, cr)), _dot(x, vectors[i]))
-        elif k == 2:
-            ori_err[i] = math.asin(min(1.0, abs(_dot(x, vectors[i]))))
-        else:
-            ori_err[i] = 0.0
-
-
-@njit(cache=_CACHE)
 def swivel_postures_batch(arm, position, grasp_rot, swivels, q_out, inside):
     """Postures keeping the grasp frame (position, grasp_rot) with the elbow at each swivel
     angle of ``swivels`` (radians, 0 = lowest, + lateral): q_out (K, 7), inside (K,)."""
@@ -831,193 +526,3 @@ def swivel_postures_batch(arm, position, grasp_rot, swivels, q_out, inside):
         _angles_at(_hand_family(q3, ca, cb, cc, hand_rot), 0.0, q_est)
         inside[k] = ok and _inside_either(q_est, arm.lower, arm.upper, _ALL_MASK)
         q_out[k] = q_est
-
-
-# -- stage 4: the final adjustment (Eqs. 3-4), compiled ------------------------------------
-@njit(cache=_CACHE)
-def _chain(q, arm, jac):
-    """Forward kinematics and the geometric Jacobian (6, 7) of the grasp frame into ``jac``;
-    returns the grasp position and rotation."""
-    lu, lf = arm.upper_arm_m, arm.forearm_m
-    rx0 = _rot_x(q[0])
-    sh = _mm(_mm(rx0, _rot_y(-q[1])), _rot_z(q[2]))
-    fore = _mm(sh, _rot_x(q[3]))
-    elbow = -lu * sh[:, 2]
-    wrist = elbow - lf * fore[:, 2]
-    hand0 = _mm(fore, _forearm2hand())
-    after_pron = _mm(hand0, _rot_z(-q[4]))
-    after_flex = _mm(after_pron, _rot_x(q[5]))
-    hand = _mm(after_flex, _rot_y(q[6]))
-    grasp_rot = _mm(hand, arm.hand2grasp_rotation)
-    tip = wrist + _mv(hand, arm.hand2grasp_offset)
-    axes = np.empty((7, 3))
-    axes[0, 0], axes[0, 1], axes[0, 2] = 1.0, 0.0, 0.0
-    axes[1] = -rx0[:, 1]
-    axes[2] = sh[:, 2]
-    axes[3] = sh[:, 0]
-    axes[4] = fore[:, 2]
-    axes[5] = after_pron[:, 0]
-    axes[6] = after_flex[:, 1]
-    zero = np.zeros(3)
-    for j in range(7):
-        origin = zero if j < 3 else (elbow if j == 3 else wrist)
-        lin = _cross(axes[j], tip - origin)
-        for r in range(3):
-            jac[r, j] = lin[r]
-            jac[3 + r, j] = axes[j, r]
-    return tip, grasp_rot
-
-
-@njit(cache=_CACHE)
-def _task_error(kind, full, position, rotation, vector, tip, grasp_rot, jac, err, rows):
-    """The task's error and Jacobian rows; returns how many rows (3 to 6)."""
-    for r in range(3):
-        err[r] = position[r] - tip[r]
-        for j in range(7):
-            rows[r, j] = jac[r, j]
-    x = grasp_rot[:, 0]
-    if kind == 0 and full:
-        rel = _mmt(rotation, grasp_rot)
-        w = np.array([rel[2, 1] - rel[1, 2], rel[0, 2] - rel[2, 0], rel[1, 0] - rel[0, 1]])
-        s = math.sqrt(_dot(w, w))
-        ang = math.atan2(0.5 * s, 0.5 * (rel[0, 0] + rel[1, 1] + rel[2, 2] - 1.0))
-        for r in range(3):
-            err[3 + r] = w[r] / s * ang if s > 1e-12 else 0.0
-            for j in range(7):
-                rows[3 + r, j] = jac[3 + r, j]
-        return 6
-    if kind == 0 or kind == 1:
-        goal = rotation[:, 0] if kind == 0 else vector
-        c = _cross(x, goal)
-        s = math.sqrt(_dot(c, c))
-        ang = math.atan2(s, _dot(x, goal))
-        if s > 1e-9:
-            u1 = c / s
-        else:
-            other = np.array([1.0, 0.0, 0.0]) if abs(x[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-            u1 = _unit(_cross(x, other))
-        u2 = _cross(x, u1)
-        err[3] = ang
-        err[4] = 0.0
-        for j in range(7):
-            rows[3, j] = u1[0] * jac[3, j] + u1[1] * jac[4, j] + u1[2] * jac[5, j]
-            rows[4, j] = u2[0] * jac[3, j] + u2[1] * jac[4, j] + u2[2] * jac[5, j]
-        return 5
-    if kind == 2:
-        err[3] = -_dot(x, vector)
-        c = _cross(x, vector)
-        for j in range(7):
-            rows[3, j] = c[0] * jac[3, j] + c[1] * jac[4, j] + c[2] * jac[5, j]
-        return 4
-    return 3
-
-
-@njit(cache=_CACHE)
-def _min_norm_step(rows, err, m, lo, hi):
-    """The minimum-norm qdot with J qdot = e inside [lo, hi] (Eq. 4): the pseudo-inverse
-    solution; where a bound binds the joint is held there and the rest re-solved."""
-    fixed = np.zeros(7, dtype=np.bool_)
-    qdot = np.zeros(7)
-    for _ in range(7):
-        resid = err[:m].copy()
-        for j in range(7):
-            if fixed[j]:
-                for r in range(m):
-                    resid[r] -= rows[r, j] * qdot[j]
-        jj = np.zeros((m, m))
-        for a in range(m):
-            for b in range(m):
-                acc = 0.0
-                for j in range(7):
-                    if not fixed[j]:
-                        acc += rows[a, j] * rows[b, j]
-                jj[a, b] = acc
-        trace = 0.0
-        for a in range(m):
-            trace += jj[a, a]
-        lam = 1e-6 * (1.0 + trace)
-        for a in range(m):
-            jj[a, a] += lam
-        y = np.linalg.solve(jj, resid)
-        worst, worst_j = 1e-12, -1
-        for j in range(7):
-            if fixed[j]:
-                continue
-            v = 0.0
-            for r in range(m):
-                v += rows[r, j] * y[r]
-            qdot[j] = v
-            over = max(v - hi[j], lo[j] - v, 0.0)
-            if over > worst:
-                worst, worst_j = over, j
-        if worst_j < 0:
-            return qdot
-        qdot[worst_j] = min(max(qdot[worst_j], lo[worst_j]), hi[worst_j])
-        fixed[worst_j] = True
-    for j in range(7):
-        qdot[j] = min(max(qdot[j], lo[j]), hi[j])
-    return qdot
-
-
-@njit(cache=_CACHE)
-def final_adjustment(arm, kind, position, rotation, vector, q0, max_iter, max_step, tol_p,
-                     tol_r, q_out):
-    """Stage 4 for one target: returns the iterations taken; the posture goes to q_out.
-
-    For a full pose the paper's two passes: position and x-axis, then the full orientation.
-    A stall (no progress of 0.05 mm in 4 steps) ends a pass: the target is out of reach or
-    beyond the limits, and the best posture seen is kept."""
-    lower, upper = arm.lower, arm.upper
-    q = np.empty(7)
-    for j in range(7):
-        q[j] = min(max(q0[j], lower[j]), upper[j])
-    jac = np.empty((6, 7))
-    err = np.empty(6)
-    rows = np.empty((6, 7))
-    it = 0
-    passes = 2 if kind == 0 else 1
-    for pss in range(passes):
-        full = pss == 1
-        best_q = q.copy()
-        best_score = 1e300
-        stall = 0
-        while it < max_iter:
-            tip, grasp_rot = _chain(q, arm, jac)
-            m = _task_error(kind, full, position, rotation, vector, tip, grasp_rot, jac, err,
-                            rows)
-            pos_e = math.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2)
-            rot_e = 0.0
-            for r in range(3, m):
-                rot_e += err[r] ** 2
-            rot_e = math.sqrt(rot_e)
-            score = pos_e + 0.1 * rot_e  # 0.1 m per radian: 1 mm ~ 0.6 deg
-            if score < best_score - 5e-5:
-                stall = 0
-            else:
-                stall += 1
-            if score < best_score:
-                best_score = score
-                best_q[:] = q
-            if (pos_e < tol_p and rot_e < tol_r) or stall >= 4:
-                break
-            it += 1
-            qdot = _min_norm_step(rows, err, m, lower - q, upper - q)
-            big = 0.0
-            for j in range(7):
-                big = max(big, abs(qdot[j]))
-            scale = max_step / big if big > max_step else 1.0
-            was_behind = _back_margin(q) < 0.0
-            q_prev = q.copy()
-            for _half in range(6):
-                for j in range(7):
-                    q[j] = min(max(q_prev[j] + scale * qdot[j], lower[j]), upper[j])
-                # The back limit is kept as the joint ranges are: a step that would take the
-                # upper arm behind it is shortened (a start already behind may move freely).
-                if was_behind or _back_margin(q) >= 0.0:
-                    break
-                scale *= 0.5
-            else:
-                q[:] = q_prev
-        q[:] = best_q
-    q_out[:] = q
-    return it
