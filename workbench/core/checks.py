@@ -23,7 +23,9 @@ __all__ = [
     "Finding",
     "RulaScore",
     "Settings",
+    "joint_limit_bands",
     "joint_limit_findings",
+    "joint_limit_severity",
     "reach_finding",
     "rula_finding",
     "rula_score",
@@ -252,6 +254,34 @@ def joint_limit_findings(q_deg, arm: Arm, settings: Settings = Settings()) -> li
         out.append(Finding("joint_limit", "warning",
                            "upper arm near its limit behind the body", figures))
     return out
+
+
+def joint_limit_severity(q_deg, arm: Arm, settings: Settings = Settings()) -> np.ndarray:
+    """The worst severity of :func:`joint_limit_findings` for each of many postures, as an
+    index of ``SEVERITIES`` (0 ok, 1 near a limit, 2 at or beyond one): the same bands,
+    for the steps of a motion and the candidates of a search, without the words.
+
+    ``q_deg``: (n, 7) degrees. Returns (n,) int.
+    """
+    q = np.asarray(q_deg, dtype=float)
+    bands = joint_limit_bands(q, arm, settings)
+    margin = humerus_back_margin(np.radians(q))
+    back = np.where(margin <= BACK_AT_LIMIT, 2, np.where(margin < BACK_NEAR_LIMIT, 1, 0))
+    return np.maximum(bands.max(axis=-1), back)
+
+
+def joint_limit_bands(q_deg, arm: Arm, settings: Settings = Settings()) -> np.ndarray:
+    """Each joint's band of :func:`joint_limit_findings` for many postures: (n, 7) int,
+    0 ok, 1 near a limit, 2 at or beyond one (the upper arm's limit behind the body, which
+    is no joint's, is left to :func:`joint_limit_severity`)."""
+    q = np.asarray(q_deg, dtype=float)
+    lo, hi = arm.lower_deg, arm.upper_deg
+    span = hi - lo
+    gap = np.minimum(q - lo, hi - q)  # negative beyond a limit
+    at = (q < lo - 0.05) | (q > hi + 0.05) | (gap <= np.maximum(
+        settings.at_limit_fraction * span, 0.05))
+    near = gap < settings.near_limit_fraction * span
+    return np.where(at, 2, np.where(near, 1, 0))
 
 
 #: ``humerus_back_margin`` at which the upper arm is "at" its limit behind the body (the

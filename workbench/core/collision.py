@@ -15,6 +15,7 @@ the part, which is exact while the axis itself stays outside.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 
@@ -245,11 +246,27 @@ class CollisionWorld:
 
     def _near_parts(self, lo, hi, within: float):
         """Part ids whose bounding boxes come within ``within`` of the box [lo, hi], nearest
-        first (one vectorised test instead of a query per part)."""
+        first (one vectorised test instead of a query per part), among :attr:`_among`."""
         gap = np.maximum(np.maximum(self._lo - hi, lo - self._hi), 0.0)
         dist = np.sqrt(np.sum(gap * gap, axis=1))
         order = np.argsort(dist, kind="stable")
-        return [(self._ids[i], float(dist[i])) for i in order if dist[i] <= within]
+        among = self._among
+        return [(self._ids[i], float(dist[i])) for i in order
+                if dist[i] <= within and (among is None or self._ids[i] in among)]
+
+    _among: frozenset[str] | None = None
+
+    def only(self, part_ids) -> CollisionWorld:
+        """A view of this world that holds only ``part_ids`` (the same BVHs, no copy): the
+        arm checked against some parts, as against one that moves with a task's control."""
+        view = copy.copy(self)
+        view._among = frozenset(part_ids)
+        return view
+
+    def without(self, part_ids) -> CollisionWorld:
+        """A view of this world without ``part_ids`` (see :meth:`only`)."""
+        return self.only(set(self._ids if self._among is None else self._among)
+                         - set(part_ids))
 
     def _capsule_clearance(self, name, p0, p1, radius, exclude, best, hits, contact=()):
         """``contact``: parts the segment may come near without a warning (the control the

@@ -13,8 +13,15 @@ import numpy as np
 
 from workbench import __version__
 from workbench.core.arm import JOINT_NAMES, Arm
-from workbench.core.checks import SEVERITIES, Finding, RulaScore, Settings, worst
+from workbench.core.checks import (
+    SEVERITIES,
+    Finding,
+    RulaScore,
+    Settings,
+    worst,
+)
 from workbench.core.collision import Clearance
+from workbench.core.motion import Motion
 from workbench.core.posture import Solution
 from workbench.core.scene import InteractionPoint, ManikinPlacement
 
@@ -26,13 +33,18 @@ __all__ = [
     "ArmSamples",
     "CellResult",
     "HandResult",
+    "MotionError",
     "Natural",
     "Resolved",
     "UnsolvedHand",
     "cells_near",
     "manikin_dict",
+    "motion_captions",
+    "motion_dict",
+    "motion_step",
     "named_joints",
     "point_dict",
+    "step_hands",
     "to_mm",
 ]
 
@@ -105,6 +117,7 @@ class HandResult:
     resolved: Resolved | None
     findings: tuple[Finding, ...]
     natural: Natural | None = None  # the colliding natural posture, where a clear one exists
+    motion: Motion | None = None  # the posture along the point's task, where it has one
 
     @property
     def status(self) -> str:
@@ -132,6 +145,7 @@ class HandResult:
             "note": sol.note,
             "findings": [f.to_dict() for f in self.findings],
             "status": self.status,
+            "motion": None if self.motion is None else motion_dict(self.motion),
         }
 
 
@@ -216,6 +230,78 @@ class AnalysisResult:
         }
 
 
+
+
+def motion_dict(motion: Motion) -> dict:
+    """A hand's motion over its task as the results file holds it (docs/results-format.md):
+    each step's progress (deg of a turn, mm of a push or pull) and joint angles."""
+    path = motion.path
+    turn = path.kind == "turn"
+    progress = np.degrees(path.progress) if turn else path.progress * 1000.0
+    return {
+        "kind": path.kind, "unit": "deg" if turn else "mm",
+        "progress": [round(float(p), 1) for p in progress],
+        "q_deg": np.round(motion.q_deg, 1).tolist(),
+        "reached": [bool(r) for r in motion.reached],
+        "regrasps_at": [round(float(progress[i]), 1) for i in motion.regrasps],
+        "joint_states": motion.joint_bands.tolist(),
+        **({} if motion.elbow is None else {
+            "elbow_mm": [to_mm(p) for p in motion.elbow],
+            "wrist_mm": [to_mm(p) for p in motion.wrist],
+            "grasp_mm": [to_mm(g[:3, 3]) for g in motion.grasp]}),
+    }
+
+
+def motion_step(hand: dict, i: int) -> dict:
+    """A results hand (``HandResult.to_dict``) as it is at step ``i`` of its motion: the
+    step's joint angles and positions in the hand's own fields, what a view draws."""
+    motion = hand["motion"]
+    return {**hand, "q_deg": named_joints(motion["q_deg"][i]),
+            "elbow_mm": motion["elbow_mm"][i], "wrist_mm": motion["wrist_mm"][i],
+            "grasp_mm": motion["grasp_mm"][i], "shortfall_mm": 0.0}
+
+
+class MotionError(ValueError):
+    """The cell has no motion to show (no task, or the control out of reach)."""
+
+
+def step_hands(cell: dict) -> list[list[dict]]:
+    """The hands to draw at each step of the cell's motion: a moving hand at its step, a
+    hand that holds still (the bottle's, in the two-handed cap task) as it is.
+
+    Raises
+    ------
+    MotionError
+        If no hand of the cell follows a task.
+    """
+    hands = [h for h in cell.get("hands", []) if "elbow_mm" in h]
+    moving = [h for h in hands if h.get("motion") and h["motion"].get("elbow_mm")]
+    if not moving:
+        raise MotionError(
+            f"point {cell.get('point')!r} has no motion for manikin {cell.get('manikin')!r}: "
+            "it has no task (a turn by an angle, a push or a pull by a distance), or the "
+            "control is out of reach")
+    n = max(len(h["motion"]["progress"]) for h in moving)
+    return [[motion_step(h, min(i, len(h["motion"]["progress"]) - 1))
+             if h in moving else h for h in hands] for i in range(n)]
+
+
+def motion_captions(cell: dict, point_label: str) -> list[str]:
+    """One caption a step: the point and the manikin, then the task and how far it has gone
+    (two lines)."""
+    moving = next(h for h in cell["hands"] if h.get("motion") and h["motion"].get("elbow_mm"))
+    motion = moving["motion"]
+    unit = motion["unit"]
+    verb = {"turn": "turned", "push": "pushed", "pull": "pulled"}[motion["kind"]]
+    total = abs(motion["progress"][-1])
+    regrasps = set(motion.get("regrasps_at") or ())
+    out = []
+    for p in motion["progress"]:
+        text = f"{point_label} ({cell['manikin']})\n{verb} {abs(p):.0f} of {total:.0f} {unit}"
+        if p in regrasps:
+            text += " - re-grasped"
+        out.append(text)
+    return out
 
 
 def to_mm(p) -> list[float]:

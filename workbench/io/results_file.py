@@ -15,6 +15,7 @@ from typing import Any
 from workbench.core.arm import JOINT_NAMES
 from workbench.core.checks import SEVERITIES
 from workbench.core.results import RESULTS_FORMAT, RESULTS_VERSION
+from workbench.core.scene import TASK_KINDS
 from workbench.core.transforms import is_number
 
 __all__ = [
@@ -197,7 +198,34 @@ def _check_hand(hand: Mapping, where: str) -> None:
         for key in ("spin_change_deg", "max_joint_change_deg", "min_clearance_mm"):
             _number(resolved, key, rw, nullable=True, required=False)
         _string(resolved, "reason", rw, nullable=True, required=False)
+    if hand.get("motion") is not None:
+        _check_motion(_mapping(hand, "motion", where), f"{where}.motion")
     _check_findings(hand, where)
+
+
+def _check_motion(motion: Mapping, where: str) -> None:
+    """A hand's motion over its task: as many steps of progress, joint angles and reached
+    flags, the angles seven finite numbers a step."""
+    _string(motion, "kind", where, choices=TASK_KINDS)
+    _string(motion, "unit", where, choices=("deg", "mm"))
+    progress = _sequence(motion, "progress", where)
+    q = _sequence(motion, "q_deg", where)
+    reached = _sequence(motion, "reached", where)
+    if not progress or not all(is_number(v) and math.isfinite(v) for v in progress):
+        raise _bad(f"{where}.progress", "expected the steps' progress, numbers")
+    if len(q) != len(progress) or len(reached) != len(progress):
+        raise _bad(where, f"expected one q_deg and one reached per step ({len(progress)}), "
+                          f"got {len(q)} and {len(reached)}")
+    for i, row in enumerate(q):
+        if (not isinstance(row, list | tuple) or len(row) != len(JOINT_NAMES)
+                or not all(is_number(v) and math.isfinite(v) for v in row)):
+            raise _bad(f"{where}.q_deg[{i}]", f"expected {len(JOINT_NAMES)} joint angles in "
+                                              f"degrees, got {row!r}")
+    if not all(isinstance(r, bool) for r in reached):
+        raise _bad(f"{where}.reached", "expected true or false for each step")
+    at = _sequence(motion, "regrasps_at", where)
+    if not all(is_number(v) and math.isfinite(v) for v in at):
+        raise _bad(f"{where}.regrasps_at", f"expected the re-grasps' progress, got {at!r}")
 
 
 def check_results(results: Mapping) -> None:

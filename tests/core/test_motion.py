@@ -1,0 +1,225 @@
+"""A task as a motion (issue 13): the path the control follows, the arm solved along it as a
+person moves, and the verdict of its worst step."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+
+import numpy as np
+import pytest
+import trimesh
+
+from workbench.core.analysis import analyze
+from workbench.core.arm import Arm
+from workbench.core.checks import SEVERITIES, Settings, joint_limit_findings, worst
+from workbench.core.kinematics import forward_many
+from workbench.core.motion import JUMP_DEG, STEP_DEG, task_path
+from workbench.core.primitives import Box, Cylinder, PushPoint
+from workbench.core.results import AnalysisResult
+from workbench.core.scene import InteractionPoint, Layout, MeshRef, Part, Task, default_manikins
+from workbench.io.results_file import check_results
+
+MESH = MeshRef("product.glb")
+
+
+def _knob(angle_deg: float) -> InteractionPoint:
+    """A knob ahead of the right shoulder at about elbow height, facing the person, pinched
+    and turned clockwise seen by her (right-handed about its axis, which points at her)."""
+    return InteractionPoint("knob", "Knob", Cylinder(centre=(0.20, 0.40, 1.15),
+                            axis=(0, -1, 0), radius=0.02, length=0.025), "pad_to_pad",
+                            "right", task=Task("turn", angle_deg=angle_deg))
+
+
+def _handle(distance_mm: float, kind: str = "pull", direction=(0, -1, 0)) -> InteractionPoint:
+    """A drawer handle ahead of the person, pulled straight towards her."""
+    return InteractionPoint("drawer", "Drawer", Cylinder(centre=(0.15, 0.40, 1.00),
+                            axis=(1, 0, 0), radius=0.012, length=0.12), "cylindrical",
+                            "right", part="drawer",
+                            task=Task(kind, distance_m=distance_mm / 1000.0,
+                                      direction=direction))
+
+
+def _analyze(point: InteractionPoint, parts: dict | None = None, manikin: str = "50M"):
+    ids = dict.fromkeys([*(parts or {}), *([point.part] if point.part else [])])
+    layout = Layout(name="motion rig", parts=[Part(pid, pid.title(), MESH) for pid in ids],
+                    points=[point],
+                    manikins=[m for m in default_manikins() if m.id == manikin])
+    result = analyze(layout, parts)
+    return result, result.cells[0].hands[0]
+
+
+def _task_finding(hand):
+    return next(f for f in hand.findings if f.code == "task")
+
+
+# -- the path -------------------------------------------------------------------------------
+def test_a_turn_is_the_control_turned_about_its_axis_by_its_angle():
+    path = task_path(_knob(90.0))
+    assert len(path) == math.ceil(90.0 / STEP_DEG) + 1
+    centre, axis = np.array([0.20, 0.40, 1.15]), np.array([0.0, -1.0, 0.0])
+    rim = centre + np.array([0.02, 0.0, 0.0])  # a point on the knob's rim
+    for angle, m in zip(path.progress, path.motions, strict=True):
+        moved = m[:3, :3] @ rim + m[:3, 3]
+        np.testing.assert_allclose(m[:3, :3] @ centre + m[:3, 3], centre, atol=1e-12)
+        # Right-handed about -y: x -> x cos a + (-y cross x) sin a = (cos a, 0, sin a).
+        np.testing.assert_allclose(moved - centre, 0.02 * np.array(
+            [math.cos(angle), 0.0, math.sin(angle)]), atol=1e-12)
+        np.testing.assert_allclose(m[:3, :3] @ axis, axis, atol=1e-12)
+    assert math.degrees(path.progress[-1]) == pytest.approx(90.0)
+    assert path.round  # a cylinder turned about its own axis
+
+
+def test_a_push_moves_along_the_buttons_normal_inwards_and_a_pull_outwards():
+    normal = np.array([0.0, -1.0, 0.0])
+    for kind, sign in (("push", -1.0), ("pull", 1.0)):
+        point = InteractionPoint("b", "Button", PushPoint(position=(0.1, 0.4, 1.2),
+                                 normal=normal), "fingertip_push", "right",
+                                 task=Task(kind, distance_m=0.012))
+        path = task_path(point)
+        np.testing.assert_allclose(path.progress[-1], 0.012)
+        np.testing.assert_allclose(path.motions[-1][:3, 3], sign * 0.012 * normal, atol=1e-15)
+        np.testing.assert_allclose(path.motions[:, :3, :3], np.tile(np.eye(3), (len(path), 1, 1)))
+        assert np.all(np.diff(path.progress) <= 0.005 + 1e-12)
+
+
+def test_a_press_without_a_stroke_and_a_point_without_a_task_have_no_path():
+    point = InteractionPoint("b", "Button", PushPoint(position=(0.1, 0.4, 1.2),
+                             normal=(0, -1, 0)), "fingertip_push", "right")
+    assert task_path(point) is None
+    assert task_path(dataclasses.replace(point, task=Task("push"))) is None
+
+
+def test_a_push_with_no_direction_on_a_primitive_without_one_names_the_field():
+    point = InteractionPoint("lever", "Lever", Box(centre=(0.1, 0.4, 1.0), rotation=np.eye(3),
+                             size=(0.03, 0.04, 0.08)), "cylindrical", "right",
+                             task=Task("push", distance_m=0.05))
+    with pytest.raises(ValueError, match=r"task\.direction: a push of a box needs"):
+        task_path(point)
+
+
+# -- solved along the path ------------------------------------------------------------------
+def test_the_hand_goes_with_the_control_at_every_step():
+    """Forward kinematics of every step's posture puts the hand where the turned knob takes
+    the hand of step 0 (no re-grasp in a 30 deg turn)."""
+    result, hand = _analyze(_knob(30.0))
+    motion = hand.motion
+    assert motion is not None and motion.regrasps == ()
+    s2w = result.manikins[0].shoulder2world("right")
+    frames = forward_many(hand.arm, np.radians(motion.q_deg))
+    hands_world = s2w @ frames.hand
+    for m, h in zip(motion.path.motions, hands_world, strict=True):
+        expected = m @ hands_world[0]
+        np.testing.assert_allclose(h[:3, 3], expected[:3, 3], atol=1e-3)
+        cos = (np.trace(h[:3, :3].T @ expected[:3, :3]) - 1.0) / 2.0
+        assert math.degrees(math.acos(min(1.0, cos))) < 0.5
+    np.testing.assert_allclose(motion.q_deg[0], hand.solution.q)  # step 0: the static posture
+
+
+def test_no_joint_jumps_between_steps():
+    _, hand = _analyze(_knob(270.0))
+    motion = hand.motion
+    change = np.abs((np.diff(motion.q_deg, axis=0) + 180.0) % 360.0 - 180.0).max(axis=1)
+    steady = np.setdiff1d(np.arange(1, len(motion.q_deg)), motion.regrasps) - 1
+    assert change[steady].max() <= JUMP_DEG
+
+
+def test_a_knob_turned_far_is_regrasped_and_says_so_a_short_turn_is_not():
+    _, short = _analyze(_knob(30.0))
+    _, far = _analyze(_knob(270.0))
+    assert short.motion.regrasps == ()
+    assert "re-grasp" not in _task_finding(short).reason
+    assert len(far.motion.regrasps) >= 1
+    finding = _task_finding(far)
+    assert finding.reason.startswith("turning 270 deg")
+    assert re.search(r"\d+ re-grasps? \(at \d+ deg", finding.reason), finding.reason
+    assert finding.figures["regrasps_at"] and all(
+        0.0 < a < 270.0 + 1e-9 for a in finding.figures["regrasps_at"])
+    # The arm's range over the motion is reported, and wider for the longer turn.
+    ranges = {n: b - a for n, (a, b) in finding.figures["joint_ranges_deg"].items()}
+    short_ranges = {n: b - a for n, (a, b) in
+                    _task_finding(short).figures["joint_ranges_deg"].items()}
+    assert ranges["forearm_pronation"] >= short_ranges["forearm_pronation"]
+
+
+def test_changing_the_distance_changes_the_result_where_it_should():
+    _, near = _analyze(_handle(30.0))
+    _, far = _analyze(_handle(600.0))
+    assert len(near.motion.path) < len(far.motion.path)
+    assert _task_finding(near).severity == "ok"
+    finding = _task_finding(far)
+    assert finding.severity == "problem"
+    assert re.search(r"out of reach by \d+ mm \d+ mm into the pull", finding.reason) or \
+        "cannot follow" in finding.reason, finding.reason
+    # The verdict names a step beyond what an arm can pull towards the body from there,
+    # and the cell's verdict is that worst step.
+    assert 50.0 < finding.figures["worst_at"] <= 600.0
+    assert worst(far.findings) == "problem"
+
+
+def test_the_controls_own_part_moves_with_it_and_an_obstacle_in_the_way_is_hit():
+    """A drawer's handle part moves with the pull: the hand holding it is never "inside"
+    it. A block standing where the pulled hand goes is hit, and the finding says when."""
+    handle = trimesh.creation.cylinder(radius=0.012, height=0.12)
+    handle.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, [0, 1, 0]))
+    handle.apply_translation((0.15, 0.40, 1.00))
+    parts = {"drawer": (handle.vertices, handle.faces)}
+    _, free = _analyze(_handle(100.0), parts)
+    assert _task_finding(free).severity == "ok", _task_finding(free).reason
+    assert not free.motion.collides.any()
+    # Pushed down 100 mm: a block 70 mm under the handle, where only the hand arrives.
+    down = _handle(100.0, "push", (0, 0, -1))
+    _, free = _analyze(down, parts)
+    assert _task_finding(free).severity == "ok", _task_finding(free).reason
+    block = trimesh.creation.box((0.08, 0.05, 0.02))
+    block.apply_translation((0.15, 0.40, 1.00 - 0.07))
+    parts["block"] = (block.vertices, block.faces)
+    _, hit = _analyze(down, parts)
+    finding = _task_finding(hit)
+    assert finding.severity == "problem", finding.reason
+    assert re.search(r"the hand hits block", finding.reason), finding.reason
+    assert 20.0 <= finding.figures["worst_at"] <= 100.0
+    assert not hit.motion.collides[0]  # the static posture is clear: the push hits it
+
+
+def test_a_static_point_behaves_as_before():
+    point = dataclasses.replace(_knob(90.0), task=None)
+    _, hand = _analyze(point)
+    assert hand.motion is None
+    assert all(f.code != "task" for f in hand.findings)
+
+
+def test_the_results_document_holds_each_steps_posture():
+    result, hand = _analyze(_knob(90.0))
+    doc = result.to_dict()
+    check_results(doc)
+    motion = doc["cells"][0]["hands"][0]["motion"]
+    assert motion["kind"] == "turn" and motion["unit"] == "deg"
+    assert motion["progress"][0] == 0.0 and motion["progress"][-1] == 90.0
+    assert len(motion["q_deg"]) == len(motion["progress"]) == len(hand.motion.path)
+    np.testing.assert_allclose(motion["q_deg"], hand.motion.q_deg, atol=0.051)
+    assert isinstance(result, AnalysisResult)
+
+
+# -- the limit bands, one rule --------------------------------------------------------------
+def test_the_limit_severity_of_many_postures_is_that_of_the_findings():
+    from workbench.core.checks import joint_limit_severity
+
+    arm = Arm.preset("50M")
+    rng = np.random.default_rng(13)
+    span = arm.upper_deg - arm.lower_deg
+    q = rng.uniform(arm.lower_deg - 0.05 * span, arm.upper_deg + 0.05 * span, (400, 7))
+    q[:50] = np.where(rng.random((50, 7)) < 0.5, arm.lower_deg, arm.upper_deg)  # on a limit
+    settings = Settings()
+    expected = [SEVERITIES.index(worst(joint_limit_findings(row, arm, settings))) for row in q]
+    np.testing.assert_array_equal(joint_limit_severity(q, arm, settings), expected)
+
+
+
+def test_a_results_file_with_a_broken_motion_names_the_field():
+    result, _ = _analyze(_knob(30.0))
+    doc = result.to_dict()
+    doc["cells"][0]["hands"][0]["motion"]["q_deg"][2] = [1.0, 2.0]
+    with pytest.raises(ValueError, match=r"hands\[0\]\.motion\.q_deg\[2\]: expected 7 joint"):
+        check_results(doc)

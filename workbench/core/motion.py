@@ -1,0 +1,429 @@
+"""A task as a motion: the path the grasp follows, and the arm solved along it as a person
+moves (issue 13).
+
+A layout's :class:`~workbench.core.scene.Task` says what the hand does once it holds the
+control: a turn by ``angle_deg`` about the control's axis, a push or a pull by
+``distance_m`` along a direction. :func:`task_path` makes that a path: the control's rigid
+motion ``M_i`` at each step (product frame), every :data:`STEP_DEG` of a turn and every
+:data:`STEP_M` of a push or pull, ``M_0`` the identity. A hand that holds the control moves
+with it: its hand frame at step ``i`` is ``M_i H_0`` (the fingers do not slide on a knob as
+it turns).
+
+:func:`follow` solves the arm at every step with the engine (each step a full-pose target:
+the hand locked on the moving control, the elbow swivel the engine's), and keeps the motion
+continuous: a step whose posture would jump from the step before (the elbow swung across,
+the forearm flipped) takes instead the posture on the step's swivel family nearest the last
+one. Where the next step would put a joint at its limit, a person turning a knob lets go and
+takes it again, and so does the motion (``regrasp``): the most natural grasp of the control
+as it is turned then, from which the turn goes on. A push or a pull cannot be re-grasped.
+
+Product frame, metres and radians inside; the hand's own grasp (fingers as the static
+posture chose them) is kept along the whole motion.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.core.arm import Arm
+from workbench.core.checks import Settings, joint_limit_bands, joint_limit_severity
+from workbench.core.kinematics import forward_many
+from workbench.core.posture import Solution, Target, solve_many, swivel_postures
+from workbench.core.scene import InteractionPoint
+from workbench.core.transforms import rotation_about
+
+__all__ = [
+    "JUMP_DEG",
+    "STEP_DEG",
+    "STEP_M",
+    "Motion",
+    "TaskPath",
+    "follow",
+    "moved_target",
+    "moving_sides",
+    "task_path",
+]
+
+#: A turn is solved every 5 deg and a push or pull every 5 mm (issue 13): fine enough that
+#: no joint moves more than a few degrees between steps on the sample controls.
+STEP_DEG = 5.0
+STEP_M = 0.005
+#: Continuity: between two steps no joint may change by more than this (deg); a larger
+#: change is a flip of the elbow or the forearm, not a motion (an ENGINEERING CHOICE, about
+#: five times the largest change a 5 deg or 5 mm step makes on the sample controls).
+JUMP_DEG = 25.0
+#: The swivel offsets (deg) tried about the last step's swivel, nearest first: a swivel
+#: change moves the shoulder's joints about as much, so beyond JUMP_DEG none is continuous.
+_SWIVEL_OFFSETS = np.concatenate([[0.0], *[[s, -s] for s in np.arange(2.5, 30.1, 2.5)]])
+#: How many of a step's postures, best first, are checked for collisions before the motion
+#: takes the best one as it is (colliding, and flagged): all of them.
+_CLEAR_CHECKS = len(_SWIVEL_OFFSETS)
+#: A step whose posture's grasp point stays further than this from the moved grasp (m), or
+#: its hand turned more than this (deg), does not reach it.
+_REACH_TOL_M = 1e-3
+_REACH_TOL_DEG = 0.5
+
+
+@dataclass(frozen=True)
+class TaskPath:
+    """The control's motion over a task: ``motions[i]`` (4x4, product frame) takes the
+    control (and a hand holding it) from where it starts to where it is at step ``i``;
+    ``progress[i]`` is how far the task has gone there (radians of a turn, metres of a push
+    or pull, signed as the task's own)."""
+
+    kind: str
+    progress: np.ndarray  # (n,)
+    motions: np.ndarray  # (n, 4, 4)
+    #: A turn's axis line (unit direction, a point on it), product frame; None otherwise.
+    axis: np.ndarray | None = None
+    centre: np.ndarray | None = None
+    #: Whether the control looks the same turned about ``axis`` (a knob or cap turned about
+    #: its own axis): then a hand may take it again anywhere round it.
+    round: bool = False
+
+    def turned(self, angle: float) -> np.ndarray:
+        """A turn's rotation by ``angle`` (rad) about its axis line (4x4, product frame)."""
+        r = rotation_about(self.axis, angle)
+        out = np.eye(4)
+        out[:3, :3], out[:3, 3] = r, self.centre - r @ self.centre
+        return out
+
+    def __len__(self) -> int:
+        return len(self.progress)
+
+    def at(self, i: int) -> str:
+        """Where step ``i`` is, for people: "210 deg into the turn", "40 mm into the pull"."""
+        if self.kind == "turn":
+            return f"{abs(math.degrees(self.progress[i])):.0f} deg into the turn"
+        return f"{abs(self.progress[i]) * 1000.0:.0f} mm into the {self.kind}"
+
+    @property
+    def travel(self) -> str:
+        """The whole task, for people: "turning 270 deg", "pulling 100 mm"."""
+        verb = {"turn": "turning", "push": "pushing", "pull": "pulling"}[self.kind]
+        end = self.progress[-1]
+        amount = (f"{abs(math.degrees(end)):.0f} deg" if self.kind == "turn"
+                  else f"{abs(end) * 1000.0:.0f} mm")
+        return f"{verb} {amount}"
+
+
+def _axis_of(point: InteractionPoint) -> np.ndarray:
+    prim, task = point.primitive, point.task
+    if task.direction is not None:
+        return np.asarray(task.direction, dtype=float)
+    for name in ("axis", "normal"):
+        if hasattr(prim, name):
+            return np.asarray(getattr(prim, name), dtype=float)
+    raise ValueError(f"task.direction: a turn of a {prim.kind} needs the axis it turns about")
+
+
+def _direction_of(point: InteractionPoint) -> np.ndarray:
+    prim, task = point.primitive, point.task
+    if task.direction is not None:
+        return np.asarray(task.direction, dtype=float)
+    if hasattr(prim, "normal"):  # into a push point's surface, out of it for a pull
+        normal = np.asarray(prim.normal, dtype=float)
+        return -normal if task.kind == "push" else normal
+    raise ValueError(f"task.direction: a {task.kind} of a {prim.kind} needs the direction "
+                     "the hand moves")
+
+
+def _centre_of(point: InteractionPoint) -> np.ndarray:
+    prim = point.primitive
+    return np.asarray(prim.centre if hasattr(prim, "centre") else prim.position, dtype=float)
+
+
+def _is_round_about(primitive, axis: np.ndarray) -> bool:
+    """Whether ``primitive`` is symmetric about ``axis`` through its centre: a sphere, or a
+    cylinder turned about its own axis."""
+    if primitive.kind == "sphere":
+        return True
+    own = getattr(primitive, "axis", None)
+    return primitive.kind == "cylinder" and own is not None and abs(
+        float(np.dot(own, axis))) > math.cos(math.radians(1.0))
+
+
+def task_path(point: InteractionPoint) -> TaskPath | None:
+    """The path of ``point``'s task, or None for a point held still (no task, or a push or
+    pull without a distance: a press, judged as a static posture).
+
+    Raises
+    ------
+    ValueError
+        If the task needs a direction the primitive cannot give (a push on a cylinder
+        without ``task.direction``), naming the field.
+    """
+    task = point.task
+    if task is None:
+        return None
+    if task.kind == "turn":
+        if task.angle_deg is None:
+            return None
+        angle = math.radians(task.angle_deg)
+        n = max(2, math.ceil(abs(task.angle_deg) / STEP_DEG) + 1)
+        progress = np.linspace(0.0, angle, n)
+        axis, centre = _axis_of(point), _centre_of(point)
+        path = TaskPath("turn", progress, np.empty((n, 4, 4)), axis, centre,
+                        _is_round_about(point.primitive, axis))
+        for i, a in enumerate(progress):
+            path.motions[i] = path.turned(a)
+        return path
+    if task.distance_m is None:
+        return None
+    n = max(2, math.ceil(task.distance_m / STEP_M) + 1)
+    progress = np.linspace(0.0, task.distance_m, n)
+    direction = _direction_of(point)
+    motions = np.tile(np.eye(4), (n, 1, 1))
+    motions[:, :3, 3] = progress[:, None] * direction
+    return TaskPath(task.kind, progress, motions)
+
+
+def moving_sides(point: InteractionPoint) -> tuple[str, ...]:
+    """The hands that move with the task: those on the point's own primitive (of a
+    two-handed task with a separate left grasp, the paper's bottle cap, the left hand holds
+    the bottle still while the right turns the cap)."""
+    if point.left is not None:
+        return ("right",)
+    return ("right", "left")
+
+
+@dataclass(frozen=True)
+class Motion:
+    """One hand's posture at every step of a task (shoulder frame of its arm, as the
+    engine's ``Solution``; ``q_deg`` in degrees)."""
+
+    path: TaskPath
+    q_deg: np.ndarray  # (n, 7)
+    reached: np.ndarray  # (n,) bool: the hand holds the moved control
+    shortfall_m: np.ndarray  # (n,) how far a step not reached stays from it
+    limit_severity: np.ndarray  # (n,) int: 0 ok, 1 near a limit, 2 at one (checks)
+    collides: np.ndarray  # (n,) bool: the arm inside the product (False where not checked)
+    joint_bands: np.ndarray  # (n, 7) int: each joint's band (checks.joint_limit_bands)
+    regrasps: tuple[int, ...]  # the steps where the hand let go and took it again
+    hand2grasp: np.ndarray  # (n, 4, 4) the hand's grasp at each step (its fingers)
+    #: Each step's elbow, wrist and grasp frame in the product frame (metres), for drawing
+    #: the motion and writing it; set by the cell that judged it (``with_world``).
+    elbow: np.ndarray | None = None  # (n, 3)
+    wrist: np.ndarray | None = None  # (n, 3)
+    grasp: np.ndarray | None = None  # (n, 4, 4)
+
+    def with_world(self, arm: Arm, shoulder2world: np.ndarray) -> Motion:
+        """This motion with its joints' positions in the product frame."""
+        frames = forward_many(arm, np.radians(self.q_deg))
+        rot, at = shoulder2world[:3, :3], shoulder2world[:3, 3]
+        return dataclasses.replace(self, elbow=frames.elbow @ rot.T + at,
+                                   wrist=frames.wrist @ rot.T + at,
+                                   grasp=shoulder2world @ frames.hand @ self.hand2grasp)
+
+    def joint_ranges_deg(self) -> np.ndarray:
+        """(7, 2): each joint's lowest and highest angle over the motion."""
+        return np.stack([self.q_deg.min(axis=0), self.q_deg.max(axis=0)], axis=1)
+
+
+def moved_target(target: Target, transform: np.ndarray) -> Target:
+    """``target`` carried by the rigid motion ``transform`` (4x4, in the target's frame): the
+    control's grasp as the control is at a step of its task, for a fresh grasp of it."""
+    r, t = transform[:3, :3], transform[:3, 3]
+
+    def turned(v):
+        return None if v is None else r @ v
+
+    return Target(position=r @ target.position + t, axis=turned(target.axis),
+                  perpendicular_to=turned(target.perpendicular_to),
+                  rotation=None if target.rotation is None else r @ target.rotation,
+                  freedom=None if target.freedom is None else target.freedom.rotated(r))
+
+
+def _hand_frame(sol: Solution, arm: Arm) -> np.ndarray:
+    h2g = arm.hand2grasp if sol.hand2grasp is None else sol.hand2grasp
+    return sol.grasp @ np.linalg.inv(h2g)
+
+
+def _jump_deg(q: np.ndarray, previous: np.ndarray) -> np.ndarray:
+    return np.max(np.abs((q - previous + 180.0) % 360.0 - 180.0), axis=-1)
+
+
+def _grasps(held: np.ndarray, motions: np.ndarray, world2shoulder: np.ndarray,
+            h2g: np.ndarray) -> np.ndarray:
+    """Grasp frames (shoulder frame) of a hand frame ``held`` (at progress 0, shoulder frame)
+    carried by ``motions`` (product frame): w2s M_i s2w H h2g."""
+    return world2shoulder @ motions @ np.linalg.inv(world2shoulder) @ held @ h2g
+
+
+def _reaches(arm: Arm, q_deg: np.ndarray, grasp: np.ndarray) -> np.ndarray:
+    frames = forward_many(arm, np.radians(q_deg)).grasp
+    dp = np.linalg.norm(frames[:, :3, 3] - grasp[:3, 3], axis=-1)
+    cos = (np.einsum("kij,ij->k", frames[:, :3, :3], grasp[:3, :3]) - 1.0) / 2.0
+    turned = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return (dp <= _REACH_TOL_M) & (turned <= _REACH_TOL_DEG)
+
+
+def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray,
+           settings: Settings,
+           regrasp: Callable[[int], Solution | None] | None = None,
+           clear: Callable[[np.ndarray, int], bool] | None = None) -> Motion:
+    """The arm at every step of ``path``, from the static posture ``start`` (step 0).
+
+    At each step the hand holds the moved control; of the postures that do (the step's
+    swivel family), the motion takes one continuous with the step before: no joint moves
+    more than :data:`JUMP_DEG`. Of those it prefers, in order, one clear of the product
+    (``clear``), one with no joint at a limit, then the one nearest the last swivel: a
+    person keeps the arm as it is while it serves. Where every one would put a joint at its
+    limit (or none holds the control), ``regrasp`` may take the control afresh.
+
+    Parameters
+    ----------
+    arm : Arm
+        The hand's arm (its own grasp mode and size).
+    path : TaskPath
+        The control's motion (product frame).
+    start : Solution
+        The posture holding the control at step 0, in the arm's shoulder frame.
+    world2shoulder : (4, 4)
+        Product frame to the arm's shoulder frame.
+    settings : Settings
+        The limits' bands (``checks.joint_limit_severity``).
+    regrasp : callable, optional
+        ``regrasp(i)``: the most natural posture holding the control as it is at step ``i``
+        (a fresh grasp), or None; given for a turn, where a person lets go and takes the
+        knob again rather than force a joint to its limit.
+    clear : callable, optional
+        ``clear(q_deg, i)``: whether a posture is clear of the product as it is at step
+        ``i`` (the control moved).
+    """
+    n = len(path)
+    h2g = arm.hand2grasp if start.hand2grasp is None else start.hand2grasp
+    held = _hand_frame(start, arm)  # the hand frame at progress 0, shoulder frame
+    q = np.empty((n, 7))
+    reached = np.zeros(n, dtype=bool)
+    shortfall = np.zeros(n)
+    severity = np.zeros(n, dtype=np.int64)
+    collides = np.zeros(n, dtype=bool)
+    hand2grasp = np.empty((n, 4, 4))
+    regrasps: list[int] = []
+    q[0], reached[0], shortfall[0] = start.q, start.converged, start.shortfall_m
+    severity[0] = joint_limit_severity(start.q[None], arm, settings)[0]
+    collides[0] = clear is not None and not clear(start.q, 0)
+    hand2grasp[0] = h2g
+    swivel = float(start.swivel_deg)
+    lost = False  # a step not reached: the rest are solved in closed form only
+    tried = 0  # the step of the last attempt to take the control afresh
+    for i in range(1, n):
+        grasp = _grasps(held, path.motions[i:i + 1], world2shoulder, arm.hand2grasp)[0]
+        # Where the last step collided, the motion does not look for a clear posture
+        # again at every step (the static posture's finding says why): the best is checked.
+        step = _continuous_step(arm, grasp, q[i - 1], swivel, settings,
+                                None if clear is None else lambda q, i=i: clear(q, i),
+                                checks=1 if collides[i - 1] else _CLEAR_CHECKS)
+        if (step is None or step[1] == 2) and regrasp is not None and (
+                abs(math.degrees(path.progress[i] - path.progress[tried])) >= REGRASP_MIN_DEG
+                or tried == 0):
+            tried = i  # a fresh grasp that does not help now will not a step later
+            fresh = regrasp(i)
+            if fresh is not None and fresh.converged and path.round:
+                fresh = _wound(arm, path, i, fresh, world2shoulder, settings, clear)
+            if fresh is not None and fresh.converged:
+                fresh_severity = int(joint_limit_severity(fresh.q[None], arm, settings)[0])
+                fresh_hits = clear is not None and not clear(fresh.q, i)
+                fresh_held = (world2shoulder @ np.linalg.inv(path.motions[i])
+                              @ np.linalg.inv(world2shoulder) @ _hand_frame(fresh, arm))
+                if (step is None or (fresh_severity, fresh_hits) < (step[1], step[3])) and \
+                        _lasts(arm, path, i, fresh, fresh_held, world2shoulder, settings,
+                               clear):
+                    regrasps.append(i)
+                    h2g = arm.hand2grasp if fresh.hand2grasp is None else fresh.hand2grasp
+                    held = fresh_held
+                    step = (fresh.q, fresh_severity, float(fresh.swivel_deg), fresh_hits)
+        if step is None:  # no posture holds it: the engine's nearest, flagged
+            sol = solve_many(arm, [Target.from_grasp(grasp)], adjust=not lost)[0]
+            lost = True
+            q[i], reached[i], shortfall[i] = sol.q, False, sol.shortfall_m
+            severity[i] = joint_limit_severity(sol.q[None], arm, settings)[0]
+            collides[i] = clear is not None and not clear(sol.q, i)
+            swivel = float(sol.swivel_deg)
+        else:
+            q[i], severity[i], swivel, collides[i] = step
+            reached[i] = True
+        hand2grasp[i] = h2g
+    return Motion(path, q, reached, shortfall, severity, collides,
+                  joint_limit_bands(q, arm, settings), tuple(regrasps), hand2grasp)
+
+
+#: A re-grasp must let the turn go on at least this far (deg) before a joint reaches its
+#: limit again, or it is no way to operate the control: the limit is the finding (an
+#: ENGINEERING CHOICE: a quarter of the forearm's range).
+REGRASP_MIN_DEG = 30.0
+
+
+def _lasts(arm: Arm, path: TaskPath, i: int, fresh: Solution, held: np.ndarray,
+           world2shoulder: np.ndarray, settings: Settings, clear) -> bool:
+    """Whether a fresh grasp at step ``i`` carries the turn :data:`REGRASP_MIN_DEG` further
+    (or to its end) with no joint at a limit."""
+    q, swivel = fresh.q, float(fresh.swivel_deg)
+    start = path.progress[i]
+    for j in range(i + 1, len(path)):
+        if abs(math.degrees(path.progress[j] - start)) > REGRASP_MIN_DEG + 1e-6:
+            return True
+        grasp = _grasps(held, path.motions[j:j + 1], world2shoulder, arm.hand2grasp)[0]
+        step = _continuous_step(arm, grasp, q, swivel, settings,
+                                None if clear is None else lambda q, j=j: clear(q, j))
+        if step is None or step[1] == 2:
+            return False
+        q, swivel = step[0], step[2]
+    return True
+
+
+#: How far back against the turn a hand takes a round control again (deg, largest first):
+#: a person turning a knob far lets go and grasps it "wound up", the forearm turned the
+#: other way, so that the next stretch of the turn has the forearm's whole range.
+_WIND_BACK_DEG = (90.0, 75.0, 60.0, 45.0, 30.0, 15.0)
+
+
+def _wound(arm: Arm, path: TaskPath, i: int, fresh: Solution, world2shoulder: np.ndarray,
+           settings: Settings, clear) -> Solution:
+    """The fresh grasp ``fresh`` of a round control at step ``i`` turned back about the
+    control's axis as far as :data:`_WIND_BACK_DEG` allows with no joint at a limit and clear
+    of the product (no further than the turn has left to go); ``fresh`` itself if none."""
+    left = abs(path.progress[-1] - path.progress[i])
+    sign = 1.0 if path.progress[-1] >= path.progress[0] else -1.0
+    backs = [math.radians(b) for b in _WIND_BACK_DEG if math.radians(b) <= left + 1e-9]
+    if not backs:
+        return fresh
+    h2g = arm.hand2grasp if fresh.hand2grasp is None else fresh.hand2grasp
+    s2w = np.linalg.inv(world2shoulder)
+    hand = _hand_frame(fresh, arm)
+    grasps = [world2shoulder @ path.turned(-sign * b) @ s2w @ hand @ arm.hand2grasp
+              for b in backs]
+    batch = solve_many(arm, [Target.from_grasp(g) for g in grasps], adjust=False)
+    severity = joint_limit_severity(np.array([s.q for s in batch]), arm, settings)
+    for k, sol in enumerate(batch):
+        if sol.converged and severity[k] < 2 and (clear is None or clear(sol.q, i)):
+            # solved for the arm's own grasp frame on the wound hand: the fingers as fresh's
+            hand = sol.grasp @ np.linalg.inv(arm.hand2grasp)
+            return dataclasses.replace(sol, grasp=hand @ h2g, hand2grasp=h2g)
+    return fresh
+
+
+def _continuous_step(arm: Arm, grasp: np.ndarray, previous: np.ndarray, swivel_deg: float,
+                     settings: Settings, clear, checks: int = _CLEAR_CHECKS):
+    """The posture of the next step (see :func:`follow`): ``(q_deg, limit severity, swivel,
+    collides)``, or None if no posture continuous with ``previous`` holds ``grasp``."""
+    swivels = swivel_deg + _SWIVEL_OFFSETS
+    q, inside = swivel_postures(arm, grasp, swivels)
+    ok = np.flatnonzero(inside & _reaches(arm, q, grasp) & (_jump_deg(q, previous) <= JUMP_DEG))
+    if len(ok) == 0:
+        return None
+    severity = joint_limit_severity(q[ok], arm, settings)
+    order = ok[np.lexsort((ok, severity))]  # no joint at a limit first, then the nearest
+    severity = dict(zip(ok.tolist(), severity.tolist(), strict=True))
+    if clear is not None:
+        for k in order[:checks]:
+            if clear(q[k]):
+                return q[k], severity[k], float(swivels[k]), False
+    k = order[0]
+    return q[k], severity[k], float(swivels[k]), clear is not None
