@@ -7,7 +7,8 @@ reader that closes the pipe early (``workbench analyze ... | head``) ends the co
 quietly, after the files it was asked to write are written.
 
 The subcommands: ``solve`` (:mod:`workbench.cli.solve`), ``analyze``
-(:mod:`workbench.cli.analyze`), ``validate`` and ``gui`` (here); what they share,
+(:mod:`workbench.cli.analyze`), ``video`` (:mod:`workbench.cli.video`), ``validate`` and
+``gui`` (here); what they share,
 :mod:`workbench.cli._common`.
 """
 
@@ -27,6 +28,8 @@ from workbench.cli._common import (
 )
 from workbench.cli.analyze import _cmd_analyze
 from workbench.cli.solve import _cmd_solve
+from workbench.cli.video import _cmd_video
+from workbench.cli.video import add_parser as _add_video_parser
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_CLOSED_PIPE", "EXIT_OK", "UsageError", "main"]
 
@@ -115,6 +118,7 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("--no-collision", action="store_true",
                    help="skip the collision checks (no product meshes loaded)")
     a.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_video_parser(sub)
 
     g = sub.add_parser(
         "gui",
@@ -174,7 +178,7 @@ def _cmd_gui(args) -> int:
 
 
 _COMMANDS = {"solve": _cmd_solve, "validate": _cmd_validate, "analyze": _cmd_analyze,
-             "gui": _cmd_gui}
+             "video": _cmd_video, "gui": _cmd_gui}
 
 
 def main(argv: list[str] | None = None) -> int:
