@@ -248,6 +248,34 @@ def test_details_show_a_cell_in_full(qtbot, results):
     assert panel.joint_table.item(row, 2).text() == f"{lo:.0f} to {hi:.0f}"
 
 
+def test_details_show_each_joints_range_over_the_task(qtbot, results):
+    """A point with a task (the speed knob is turned 90 deg) shows what each joint does
+    over the motion beside its angle; a point without one has no such column."""
+    panel = DetailsPanel()
+    qtbot.addWidget(panel)
+    panel.resize(500, 800)
+    panel.show()
+    cell = next(c for c in results["cells"]
+                if c["point"] == "knob_speed" and c["manikin"] == "50M")
+    panel.show_cell(cell, "Speed knob", "50M")
+    settle(qtbot)
+    hand = cell["hands"][0]
+    task = next(f for f in hand["findings"] if f["code"] == "task")
+    assert not panel.joint_table.isColumnHidden(4)
+    for row in range(panel.joint_table.rowCount()):
+        name = JOINT_NAMES[row]
+        lo, hi = task["figures"]["joint_ranges_deg"][name]
+        assert panel.joint_table.item(row, 4).text() == f"{lo:.0f} to {hi:.0f}"
+        motion = np.array(hand["motion"]["q_deg"])[:, row]  # the steps' own angles
+        assert lo == pytest.approx(motion.min(), abs=0.051)
+        assert hi == pytest.approx(motion.max(), abs=0.051)
+    static = dict(cell, hands=[{**hand, "findings": [f for f in hand["findings"]
+                                                     if f["code"] != "task"]}])
+    panel.show_cell(static, "Speed knob", "50M")
+    settle(qtbot)
+    assert panel.joint_table.isColumnHidden(4)
+
+
 def test_details_hand_chooser_shows_the_other_hand(qtbot, results):
     panel = DetailsPanel()
     qtbot.addWidget(panel)
@@ -306,3 +334,37 @@ def test_details_show_a_stage_beyond_a_limit_as_such(qtbot, results):
     state = panel.joint_table.item(row, 3)
     assert state.text() == "beyond its limit"
     assert state.background().color() == severity_colour("problem")
+
+
+def test_the_task_player_steps_the_joint_angles_through_the_motion(qtbot, results):
+    """Play, scrub and loop a turn: the joint table shows each step's angles, and the panel
+    asks for each step to be drawn; a point with no task has nothing to play."""
+    panel = DetailsPanel()
+    qtbot.addWidget(panel)
+    panel.show()
+    cell = next(c for c in results["cells"]
+                if c["point"] == "knob_speed" and c["manikin"] == "50M")
+    panel.show_cell(cell, "Speed knob", "50M")
+    settle(qtbot)
+    motion = cell["hands"][0]["motion"]
+    player = panel.motion_player
+    assert player.isEnabled() and player.step == 0
+    asked = []
+    panel.motion_step_requested.connect(asked.append)
+    last = len(motion["q_deg"]) - 1
+    player.set_step(last)  # scrub to the end
+    assert asked[-1] == last
+    shown = panel.joint_angles_shown()
+    assert [shown[n] for n in JOINT_NAMES] == pytest.approx(motion["q_deg"][last], abs=0.051)
+    assert "90 of 90 deg" in player.caption.text()
+    player.loop.setChecked(True)
+    player.play()  # at the end: from the start again, then on
+    qtbot.waitUntil(lambda: len(asked) > 4, timeout=5000)
+    assert asked[-1] != last and player.playing
+    player.pause()
+    assert not player.playing
+    still = next(c for c in results["cells"]
+                 if c["point"] == "knob_speed" and c["manikin"] == "50M")
+    without = dict(still, hands=[{**h, "motion": None} for h in still["hands"]])
+    panel.show_cell(without, "Speed knob", "50M")
+    assert not player.isEnabled()

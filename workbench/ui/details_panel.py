@@ -26,6 +26,9 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.core.arm import JOINT_NAMES, JOINT_SHORT, LIMIT_NAMES
+from workbench.core.checks import SEVERITIES
+from workbench.core.results import MotionError, motion_captions
+from workbench.ui.motion_player import MotionPlayer
 from workbench.ui.palette import severity_colour, text_colour
 
 __all__ = ["RULA_ROWS", "DetailsPanel"]
@@ -92,6 +95,8 @@ class DetailsPanel(QScrollArea):
 
     #: ``(index)``: the stage of the algorithm to draw, 0-based; -1 for the analysed result.
     stage_requested = Signal(int)
+    #: A step of the shown cell's task to draw (0 first), or -1: the analysed posture.
+    motion_step_requested = Signal(int)
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -153,12 +158,18 @@ class DetailsPanel(QScrollArea):
         self.stage_note = QLabel()
         self.stage_note.setWordWrap(True)
         self.stage_note.setStyleSheet("color: #555; font-style: italic")
+        # Playing the point's task (a turn, a push, a pull) step by step: the window draws
+        # the arm at the step (motion_step_requested), this panel its joint angles.
+        self.motion_player = MotionPlayer()
+        self.motion_player.step_changed.connect(self._on_motion_step)
         form.addRow("Hand:", self.hand_choice)
         form.addRow("Stage:", stage_row)
         form.addRow("", self.stage_note)
+        form.addRow("Task:", self.motion_player)
+        form.addRow("", self.motion_player.caption)
         form.addRow("Why this hand:", self.choice_reason)
         form.addRow("Clearance:", self.clearance_label)
-        self.joint_table = _table(["Joint", "Angle", "Range", "State"])
+        self.joint_table = _table(["Joint", "Angle", "Range", "State", "Over the task"])
         self.rula_table = _table(["RULA", "Score"])
         self.findings_table = _table(["Check", "Severity", "Reason"])
         self.rula_table.horizontalHeader().setStretchLastSection(False)
@@ -187,6 +198,7 @@ class DetailsPanel(QScrollArea):
         box.addWidget(self._content)
         box.addStretch(1)
         self._cell: dict | None = None
+        self._point_label = ""
         self._hands: list[dict] = []
         self._stages: list[dict] = []
         self.show_cell(None)
@@ -206,8 +218,10 @@ class DetailsPanel(QScrollArea):
         if cell is None:
             self._hands = []
             self.set_stages([])
+            self.motion_player.set_steps(None)
             return
         point = point_label or cell.get("point", "")
+        self._point_label = point
         manikin = cell.get("manikin", "")
         self.title.setText(f"{point}  /  {manikin}" + (f" ({manikin_label})"
                                                        if manikin_label else ""))
@@ -307,11 +321,39 @@ class DetailsPanel(QScrollArea):
         self._fill_rula(hand.get("rula"))
         self._fill_clearance(hand.get("clearance"))
         self._fill_findings(findings)
+        used = self._cell is not None and any(hand is h for h in self._cell.get("hands", []))
+        try:
+            captions = motion_captions(self._cell, self._point_label) if used else None
+        except (MotionError, StopIteration, KeyError):
+            captions = None
+        with QSignalBlocker(self.motion_player):
+            self.motion_player.set_steps(captions)
+
+    def _on_motion_step(self, index: int) -> None:
+        """The joint angles of the shown hand at a step of its task (their bands as the
+        analysis judged them); the arm is the window's to draw."""
+        hand = self.shown_hand
+        motion = hand.get("motion") or {}
+        if index < 0 or not motion.get("q_deg"):
+            self._fill_joints(hand, list(hand.get("findings", [])))
+        else:
+            i = min(index, len(motion["q_deg"]) - 1)
+            bands = (motion.get("joint_states") or [[0] * len(JOINT_NAMES)])[min(
+                i, len(motion.get("joint_states") or [0]) - 1)]
+            states = [{"code": "joint_limit", "severity": SEVERITIES[b],
+                       "figures": {"joint": name}}
+                      for name, b in zip(JOINT_NAMES, bands, strict=True) if b > 0]
+            step = dict(zip(JOINT_NAMES, motion["q_deg"][i], strict=True))
+            task = [f for f in hand.get("findings", []) if f.get("code") == "task"]
+            self._fill_joints({**hand, "q_deg": step}, states + task)
+        self.motion_step_requested.emit(index)
 
     def _fill_joints(self, hand: dict, findings: list[dict]) -> None:
         q = hand.get("q_deg") or {}
         limits = hand.get("limits_deg") or {}
         severity, label = {}, {}
+        travel = next(((f.get("figures") or {}).get("joint_ranges_deg") or {}
+                       for f in findings if f.get("code") == "task"), {})
         for f in findings:
             if f.get("code") == "joint_limit":
                 joint = (f.get("figures") or {}).get("joint")
@@ -338,6 +380,12 @@ class DetailsPanel(QScrollArea):
                 t.setItem(r, 2, limits_item)
                 t.setItem(r, 3, _item(label.get(name, _JOINT_STATE.get(status, status)),
                                       status))
+                if name in travel:
+                    lo_t, hi_t = travel[name]
+                    t.setItem(r, 4, _item(f"{_fmt(lo_t, 0)} to {_fmt(hi_t, 0)}",
+                                          align_right=True))
+        # The joints' range over the point's task (a turn, a push): from its finding.
+        t.setColumnHidden(4, not travel)
         _fit_height(t)
 
     def _fill_rula(self, rula: dict | None) -> None:

@@ -197,6 +197,7 @@ class MainWindow(QMainWindow):
         self.tree.selected.connect(s.on_tree_selected)
         self.table.cell_selected.connect(s.select_cell)
         self.details.stage_requested.connect(s.show_stage)
+        self.details.motion_step_requested.connect(s.show_motion_step)
         v.mode_changed.connect(self._on_mode_changed)
         v.part_picked.connect(self.tagging.tag_pick)
         self.tagging.tagged.connect(s.show_point)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 
+from workbench.core.results import MotionError, step_hands
 from workbench.core.results_model import ResultsModel
 from workbench.core.scene import Layout, ManikinPlacement
 from workbench.ui.details_panel import DetailsPanel
@@ -188,6 +189,26 @@ class SelectionController:
             return self.layout.manikin(manikin_id)
         except KeyError:
             return manikin_id
+
+    def show_motion_step(self, index: int) -> None:
+        """Draw the selected cell's arm(s) at step ``index`` of its task (the details
+        panel's player), or the analysed posture (-1)."""
+        if self.selected_cell is None:
+            return
+        point_id, manikin_id = self.selected_cell
+        cell = self.results.cell(point_id, manikin_id)
+        scene = self.viewport.scene
+        try:
+            if index < 0 or cell is None:
+                scene.show_posture(point_id, manikin_id)
+            else:
+                steps = step_hands(cell)
+                scene.show_hands(point_id, manikin_id, steps[min(index, len(steps) - 1)],
+                                 cell.get("status"))
+        except (KeyError, MotionError) as exc:
+            self.messages.status(f"task step not shown: {exc}", 8000)
+            return
+        self.viewport.request_render()
 
     def show_stage(self, index: int) -> None:
         """Draw the posture after stage ``index`` (0-3) of the seed paper's algorithm, or
