@@ -320,7 +320,8 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
         step = _continuous_step(arm, grasp, q[i - 1], swivel, settings,
                                 None if clear is None else lambda q, i=i: clear(q, i),
                                 checks=1 if collides[i - 1] else _CLEAR_CHECKS)
-        if (step is None or step[1] == 2) and regrasp is not None and (
+        stuck = step is None or step[1] == 2 or (step[3] and not collides[i - 1])
+        if stuck and regrasp is not None and (
                 abs(math.degrees(path.progress[i] - path.progress[tried])) >= REGRASP_MIN_DEG
                 or tried == 0):
             tried = i  # a fresh grasp that does not help now will not a step later
@@ -332,7 +333,8 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
                 fresh_hits = clear is not None and not clear(fresh.q, i)
                 fresh_held = (world2shoulder @ np.linalg.inv(path.motions[i])
                               @ np.linalg.inv(world2shoulder) @ _hand_frame(fresh, arm))
-                if (step is None or (fresh_severity, fresh_hits) < (step[1], step[3])) and \
+                if (step is None or _badness(fresh_severity, fresh_hits)
+                        < _badness(step[1], step[3])) and \
                         _lasts(arm, path, i, fresh, fresh_held, world2shoulder, settings,
                                clear):
                     regrasps.append(i)
@@ -407,6 +409,12 @@ def _wound(arm: Arm, path: TaskPath, i: int, fresh: Solution, world2shoulder: np
             hand = sol.grasp @ np.linalg.inv(arm.hand2grasp)
             return dataclasses.replace(sol, grasp=hand @ h2g, hand2grasp=h2g)
     return fresh
+
+
+def _badness(severity: int, collides: bool) -> tuple:
+    """How bad a step is, for choosing between holding on and taking the control afresh:
+    a problem (a joint at its limit, the arm in the product) first, then the limits."""
+    return (severity == 2 or collides, severity, collides)
 
 
 def _continuous_step(arm: Arm, grasp: np.ndarray, previous: np.ndarray, swivel_deg: float,
