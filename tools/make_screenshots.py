@@ -4,6 +4,7 @@
         .venv/bin/python tools/make_screenshots.py [OUT_DIR]
 
 Writes ``workbench_window.png`` (the sample panel analysed, a posture selected),
+``workbench_task.png`` (the speed knob's turn played halfway in the details panel),
 ``workbench_tagging.png`` (a knob being tagged: the fitted cylinder previewed) and
 ``workbench_drag.png`` (a knob dragged out of the small woman's reach, the flag red) to
 OUT_DIR (default ``docs/images``). Settings go to a temporary folder.
@@ -60,6 +61,13 @@ def main(out_dir: Path) -> int:
     window.select_cell("knob_high", "5F")
     _wait(300)
     window.grab_window_image().save(str(out_dir / "workbench_window.png"), "PNG")
+
+    # A task played: the speed knob turned 90 deg, shown 45 deg into the turn.
+    window.select_cell("knob_speed", "50M")
+    player = window.details.motion_player
+    player.set_step(len(player._captions) // 2)
+    _wait(300)
+    window.grab_window_image().save(str(out_dir / "workbench_task.png"), "PNG")
 
     # Tagging: click the speed knob's face in the front view.
     window.set_view("front")

@@ -17,7 +17,7 @@ from workbench.core.results_model import ResultsModel
 from workbench.core.scene import InteractionPoint, ManikinPlacement
 from workbench.io.layout_file import load_layout
 from workbench.render import colours
-from workbench.ui.details_panel import DetailsPanel
+from workbench.ui.details_panel import JOINT_COLUMNS, DetailsPanel
 from workbench.ui.palette import severity_colour, text_colour
 from workbench.ui.results_table import SEVERITY_RANK_ROLE, ResultsTable
 from workbench.ui.scene_tree import SceneTree
@@ -241,11 +241,12 @@ def test_details_show_a_cell_in_full(qtbot, results):
     joint = next(f["figures"]["joint"] for f in hand["findings"]
                  if f["code"] == "joint_limit" and f["severity"] == "problem")
     row = list(shown).index(joint)
-    state_item = panel.joint_table.item(row, 3)
+    state_item = panel.joint_table.item(row, JOINT_COLUMNS.index("State"))
     assert state_item.text() == "at its limit"
     assert state_item.background().color() == severity_colour("problem")
     lo, hi = hand["limits_deg"][joint]
-    assert panel.joint_table.item(row, 2).text() == f"{lo:.0f} to {hi:.0f}"
+    assert panel.joint_table.item(row, JOINT_COLUMNS.index("Range")).text() == \
+        f"{lo:.0f} to {hi:.0f}"
 
 
 def test_details_show_each_joints_range_over_the_task(qtbot, results):
@@ -261,11 +262,12 @@ def test_details_show_each_joints_range_over_the_task(qtbot, results):
     settle(qtbot)
     hand = cell["hands"][0]
     task = next(f for f in hand["findings"] if f["code"] == "task")
-    assert not panel.joint_table.isColumnHidden(4)
+    assert not panel.joint_table.isColumnHidden(JOINT_COLUMNS.index("Task"))
     for row in range(panel.joint_table.rowCount()):
         name = JOINT_NAMES[row]
         lo, hi = task["figures"]["joint_ranges_deg"][name]
-        assert panel.joint_table.item(row, 4).text() == f"{lo:.0f} to {hi:.0f}"
+        assert panel.joint_table.item(row, JOINT_COLUMNS.index("Task")).text() == \
+            f"{lo:.0f}\u2013{hi:.0f}"
         motion = np.array(hand["motion"]["q_deg"])[:, row]  # the steps' own angles
         assert lo == pytest.approx(motion.min(), abs=0.051)
         assert hi == pytest.approx(motion.max(), abs=0.051)
@@ -273,7 +275,7 @@ def test_details_show_each_joints_range_over_the_task(qtbot, results):
                                                      if f["code"] != "task"]}])
     panel.show_cell(static, "Speed knob", "50M")
     settle(qtbot)
-    assert panel.joint_table.isColumnHidden(4)
+    assert panel.joint_table.isColumnHidden(JOINT_COLUMNS.index("Task"))
 
 
 def test_details_hand_chooser_shows_the_other_hand(qtbot, results):
@@ -331,7 +333,7 @@ def test_details_show_a_stage_beyond_a_limit_as_such(qtbot, results):
     panel.set_stages(stages)
     panel.stage_choice.setCurrentIndex(k + 1)
     row = list(JOINT_NAMES).index(finding["figures"]["joint"])
-    state = panel.joint_table.item(row, 3)
+    state = panel.joint_table.item(row, JOINT_COLUMNS.index("State"))
     assert state.text() == "beyond its limit"
     assert state.background().color() == severity_colour("problem")
 

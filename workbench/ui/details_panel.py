@@ -81,6 +81,11 @@ def _item(text: str, status: str | None = None, align_right: bool = False) -> QT
     return item
 
 
+#: The joint table's columns: the angle and the task's range first, to stay in view in a
+#: narrow panel (the angle carries the state's colour too).
+JOINT_COLUMNS = ("Joint", "Angle", "Task", "Range", "State")
+
+
 def _fmt(value, digits: int = 1) -> str:
     if value is None:
         return "-"
@@ -169,7 +174,7 @@ class DetailsPanel(QScrollArea):
         form.addRow("", self.motion_player.caption)
         form.addRow("Why this hand:", self.choice_reason)
         form.addRow("Clearance:", self.clearance_label)
-        self.joint_table = _table(["Joint", "Angle", "Range", "State", "Over the task"])
+        self.joint_table = _table(list(JOINT_COLUMNS))
         self.rula_table = _table(["RULA", "Score"])
         self.findings_table = _table(["Check", "Severity", "Reason"])
         self.rula_table.horizontalHeader().setStretchLastSection(False)
@@ -377,15 +382,18 @@ class DetailsPanel(QScrollArea):
                 limits_item = _item(f"{_fmt(lo, 0)} to {_fmt(hi, 0)}", align_right=True)
                 limits_item.setToolTip(f"{lo_name} {_fmt(lo, 0)} deg, {hi_name} {_fmt(hi, 0)} "
                                        "deg")
-                t.setItem(r, 2, limits_item)
-                t.setItem(r, 3, _item(label.get(name, _JOINT_STATE.get(status, status)),
+                t.setItem(r, JOINT_COLUMNS.index("Range"), limits_item)
+                t.setItem(r, JOINT_COLUMNS.index("State"),
+                          _item(label.get(name, _JOINT_STATE.get(status, status)),
                                       status))
                 if name in travel:
                     lo_t, hi_t = travel[name]
-                    t.setItem(r, 4, _item(f"{_fmt(lo_t, 0)} to {_fmt(hi_t, 0)}",
-                                          align_right=True))
+                    over = _item(f"{_fmt(lo_t, 0)}\u2013{_fmt(hi_t, 0)}", align_right=True)
+                    over.setToolTip(f"{name} from {_fmt(lo_t, 0)} to {_fmt(hi_t, 0)} deg over "
+                                    "the task")
+                    t.setItem(r, JOINT_COLUMNS.index("Task"), over)
         # The joints' range over the point's task (a turn, a push): from its finding.
-        t.setColumnHidden(4, not travel)
+        t.setColumnHidden(JOINT_COLUMNS.index("Task"), not travel)
         _fit_height(t)
 
     def _fill_rula(self, rula: dict | None) -> None:
