@@ -85,3 +85,37 @@ def test_exports_want_results_first(exports, message_boxes):
     (box,) = message_boxes
     assert box["kind"] == "information" and "Run the analysis" in box["text"]
     message_boxes.clear()
+
+
+def test_the_video_of_a_task_is_written_and_reads_back(exports, bottle_results, tmp_path):
+    import imageio.v2 as imageio
+
+    exports.results.set_results(bottle_results)
+    path = tmp_path / "cap.gif"
+    assert exports.export_video(path, "unscrew_cap", "50M", size=(240, 180))
+    right = next(h for h in bottle_results["cells"][1]["hands"] if h["hand"] == "right")
+    with imageio.get_reader(path) as reader:
+        frames = list(reader)
+    assert len(frames) == len(right["motion"]["progress"])
+    assert frames[0].shape[:2] == (180, 240)
+    assert exports.messages.current_status() == f"wrote {len(frames)} frames to {path}"
+
+
+def test_a_cancelled_video_leaves_no_file(exports, bottle_results, tmp_path, monkeypatch):
+    from PySide6.QtWidgets import QProgressDialog
+
+    exports.results.set_results(bottle_results)
+    monkeypatch.setattr(QProgressDialog, "wasCanceled", lambda self: True)
+    out = tmp_path / "videos"
+    out.mkdir()
+    assert exports.export_video(out / "cap.mp4", "unscrew_cap", "50M", size=(240, 180)) is False
+    assert not list(out.iterdir())  # neither the video nor its temporary file
+    assert "cancelled" in exports.messages.current_status()
+
+
+def test_a_video_wants_a_selected_cell_with_a_task(exports, bottle_results, message_boxes):
+    exports.results.set_results(bottle_results)
+    exports.export_video_dialog()  # nothing selected: said before any file dialog
+    (box,) = message_boxes
+    assert box["kind"] == "information" and "Select a cell" in box["text"]
+    message_boxes.clear()

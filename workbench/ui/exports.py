@@ -1,5 +1,5 @@
 """Files out of the window besides the document: the results as CSV, the PDF report with a
-picture of every posture, and a screenshot of the 3D view.
+picture of every posture, a video of a task's motion, and a screenshot of the 3D view.
 
 The writers are ``workbench.io``'s (each replaces its file atomically); the report's
 pictures are ``render.snapshot.report_pictures``, the same as the command line's, drawn from
@@ -27,7 +27,7 @@ class _Cancelled(Exception):
 
 
 class ExportController:
-    """File > Export CSV, Export PDF and Screenshot.
+    """File > Export CSV, Export PDF, Export Video and Screenshot.
 
     Parameters
     ----------
@@ -38,12 +38,16 @@ class ExportController:
     messages : Messages
     path : callable
         The document's file, or None: the exports are offered next to it, by its name.
+    selected : callable
+        The selected cell, ``(point id, manikin id)`` or None: what a video shows.
     """
 
     def __init__(self, results: ResultsModel, viewport: Viewport, messages: Messages, *,
-                 path: Callable[[], str | None]) -> None:
+                 path: Callable[[], str | None],
+                 selected: Callable[[], tuple[str, str] | None] = lambda: None) -> None:
         self.results, self.viewport, self.messages = results, viewport, messages
         self._path = path
+        self._selected = selected
 
     def _ask_save_path(self, title: str, suffix: str, file_filter: str) -> str | None:
         path = self._path()
@@ -126,6 +130,67 @@ class ExportController:
             dialog.close()
             dialog.deleteLater()
         self.messages.status(f"wrote {pages} pages to {path}", 8000)
+        return True
+
+    # -- video --------------------------------------------------------------------------
+    def export_video_dialog(self) -> None:
+        """The selected cell's task as a video (File > Export Video)."""
+        title = "Export Video"
+        if self.results.results is None:
+            self.messages.information(title, "Run the analysis first (Analysis > Run).")
+            return
+        cell = self._selected()
+        if cell is None:
+            self.messages.information(title, "Select a cell of the results table whose point "
+                                             "has a task (a turn, a push or a pull).")
+            return
+        path = self._ask_save_path(title, ".mp4", "Videos (*.mp4 *.gif)")
+        if path:
+            self.export_video(path, *cell)
+
+    def export_video(self, path: os.PathLike | str, point_id: str, manikin_id: str,
+                     size=(960, 720)) -> bool:
+        """Write a video of a cell's task (``io.video``: MP4 or GIF by the suffix), its frames
+        rendered offscreen on the GUI thread from the 3D view's meshes, behind a progress
+        dialog that can cancel between frames (nothing is left of a cancelled file)."""
+        from workbench.io.video import VideoError, write_video
+        from workbench.render.motion_frames import MotionError, motion_frames
+
+        layout, results = self.results.layout, self.results.results
+        cell = self.results.cell(point_id, manikin_id) or {}
+        hand = next((h for h in cell.get("hands", []) if h.get("motion")), None)
+        steps = len(hand["motion"]["progress"]) if hand else 1
+        dialog = QProgressDialog("Rendering the motion...", "Cancel", 0, steps,
+                                 self.messages.parent)
+        dialog.setWindowTitle("Export Video")
+        dialog.setWindowModality(Qt.WindowModality.WindowModal)
+        dialog.setMinimumDuration(0)
+
+        def progress(done: int, total: int, message: str = "") -> None:
+            dialog.setValue(done)
+            dialog.setLabelText(message)
+            QApplication.processEvents()
+            if dialog.wasCanceled():
+                raise _Cancelled
+
+        try:
+            frames = motion_frames(layout, results, point_id, manikin_id, size,
+                                   mesh_loader=self.viewport.meshes, progress=progress)
+            count = write_video(path, frames)
+        except _Cancelled:
+            self.messages.status("video export cancelled", 8000)
+            return False
+        except (MotionError, VideoError) as exc:
+            self.messages.critical("Cannot export the video", str(exc))
+            return False
+        except (OSError, RuntimeError) as exc:
+            self.messages.critical("Cannot export the video", f"{path} could not be written: "
+                                                              f"{exc}")
+            return False
+        finally:
+            dialog.close()
+            dialog.deleteLater()
+        self.messages.status(f"wrote {count} frames to {path}", 8000)
         return True
 
     # -- screenshot ---------------------------------------------------------------------

@@ -175,7 +175,8 @@ class MainWindow(QMainWindow):
         self.tagging = TagController(self.editor, self.viewport, m, parent=self)
         self.importer = MeshImporter(self.editor, self.viewport, m, self.calls,
                                      self.progress_bar, path=path)
-        self.exports = ExportController(self.state, self.viewport, m, path=path)
+        self.exports = ExportController(self.state, self.viewport, m, path=path,
+                                        selected=lambda: self.selection.selected_cell)
         self.envelopes = ReachEnvelopes(
             lambda: self.document.layout, self.viewport, self.manikins, self.details,
             self.calls, m, current_manikin=self.selection.current_manikin)
@@ -295,6 +296,8 @@ class MainWindow(QMainWindow):
           "Write the results as CSV, one row per point, manikin and hand")
         a("export_pdf", "Export &PDF...", ex.export_pdf_dialog, None,
           "Write the PDF report with a picture of every posture")
+        a("export_video", "Export &Video...", ex.export_video_dialog, None,
+          "Write a video of the selected cell's task (MP4 or GIF)")
         a("screenshot", "&Screenshot...", ex.screenshot_dialog, "Ctrl+Shift+P",
           "Save the 3D view as a PNG picture")
         a("quit", "&Quit", self.close, k.Quit, "Close the workbench")
@@ -317,7 +320,8 @@ class MainWindow(QMainWindow):
         self.recent_menu = file_menu.addMenu("Open &Recent")
         self.recent.show_in(self.recent_menu, self.open_file)
         self._add_actions(file_menu, "import_mesh", None, "save", "save_session", None,
-                          "export_csv", "export_pdf", "screenshot", None, "quit")
+                          "export_csv", "export_pdf", "export_video", "screenshot", None,
+                          "quit")
         edit_menu = bar.addMenu("&Edit")
         self._add_actions(edit_menu, "undo", "redo", None, "delete", None)
         self._mode_group = QActionGroup(self)
