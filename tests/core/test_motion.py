@@ -12,7 +12,7 @@ import pytest
 import trimesh
 
 from workbench.core.analysis import analyze
-from workbench.core.arm import Arm
+from workbench.core.arm import JOINT_NAMES, Arm
 from workbench.core.checks import SEVERITIES, Settings, joint_limit_findings, worst
 from workbench.core.kinematics import forward_many
 from workbench.core.motion import JUMP_DEG, STEP_DEG, task_path
@@ -223,3 +223,36 @@ def test_a_results_file_with_a_broken_motion_names_the_field():
     doc["cells"][0]["hands"][0]["motion"]["q_deg"][2] = [1.0, 2.0]
     with pytest.raises(ValueError, match=r"hands\[0\]\.motion\.q_deg\[2\]: expected 7 joint"):
         check_results(doc)
+
+
+def test_the_csv_holds_each_joints_range_over_the_task(tmp_path):
+    from workbench.io.report_csv import read_results_csv, write_results_csv
+
+    result, hand = _analyze(_knob(270.0))
+    path = tmp_path / "r.csv"
+    write_results_csv(result.to_dict(), path)
+    (row,) = read_results_csv(path)
+    assert row["task_travel"] == 270.0 and row["task_unit"] == "deg"
+    assert row["task_steps"] == len(hand.motion.path)
+    assert row["task_regrasps"] == len(hand.motion.regrasps)
+    for j, name in enumerate(JOINT_NAMES):  # the steps' own extremes
+        assert row[f"task_{name}_min_deg"] == pytest.approx(hand.motion.q_deg[:, j].min(),
+                                                            abs=0.051)
+        assert row[f"task_{name}_max_deg"] == pytest.approx(hand.motion.q_deg[:, j].max(),
+                                                            abs=0.051)
+
+
+def test_the_pdf_report_draws_and_explains_the_tasks_range(tmp_path):
+    import shutil
+    import subprocess
+
+    from workbench.io.report_pdf import write_report_pdf
+
+    result, _ = _analyze(_knob(90.0))
+    path = tmp_path / "r.pdf"
+    write_report_pdf(result.to_dict(), path)
+    text = subprocess.run([shutil.which("pdftotext"), "-enc", "UTF-8", str(path), "-"],
+                          capture_output=True, check=True, timeout=600).stdout.decode()
+    flat = re.sub(r"\s+", " ", text)
+    assert "Black line: the joint's range over the task" in flat
+    assert "turning 90 deg" in flat

@@ -291,8 +291,7 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
                                              f"(at {where})"))
     lo_hi = motion.joint_ranges_deg()
     figures = {
-        "travel": (round(math.degrees(path.progress[-1]), 1) if path.kind == "turn"
-                   else round(path.progress[-1] * 1000.0, 1)),
+        "travel": round(_progress(path, len(path) - 1), 1),
         "unit": "deg" if path.kind == "turn" else "mm",
         "steps": len(path),
         "regrasps_at": [round(_progress(path, i), 1) for i in motion.regrasps],
@@ -312,7 +311,7 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
 
 def _progress(path: TaskPath, i: int) -> float:
     """Step ``i``'s progress as a person reads it: degrees of a turn, mm of a push or pull."""
-    p = float(path.progress[i])
+    p = float(path.progress[i])  # a float, not numpy's: the figures go to JSON and CSV
     return math.degrees(p) if path.kind == "turn" else p * 1000.0
 
 

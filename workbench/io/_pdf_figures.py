@@ -46,13 +46,28 @@ _MARKER_RGB = {"ok": (52, 150, 60), "warning": (236, 160, 0), "problem": (210, 4
 
 
 _RESOLVED_INK = colors.Color(0.12, 0.3, 0.65)
+#: The joint's range over the point's task (a turn, a push, a pull).
+_TASK_INK = colors.Color(0.15, 0.15, 0.15)
 
 
-def _chart_legend(near_fraction: float, resolved: bool) -> str:
+def _chart_legend(near_fraction: float, resolved: bool, task: bool = False) -> str:
     text = (f"Degrees. Grey: the range, pale within {near_fraction:.0%} of a limit. Square: "
             "the posture (green inside, amber near a limit, red at it).")
-    return text + (" Diamond: the most natural posture, which would collide (the square is "
-                   "the collision-free one reported)." if resolved else "")
+    text += (" Diamond: the most natural posture, which would collide (the square is "
+             "the collision-free one reported)." if resolved else "")
+    return text + (" Black line: the joint's range over the task, from its first step to "
+                   "its last." if task else "")
+
+
+def task_ranges(hand: Mapping) -> dict | None:
+    """Each joint's ``(lowest, highest)`` angle over the hand's task (its ``task`` finding),
+    or None for a hand held still."""
+    for f in hand.get("findings", []):
+        ranges = (f.get("figures") or {}).get("joint_ranges_deg") if f["code"] == "task" \
+            else None
+        if ranges:
+            return {j: (float(ranges[j][0]), float(ranges[j][1])) for j in JOINT_NAMES}
+    return None
 
 
 def _joint_status(angle: float, lo: float, hi: float, near_fraction: float) -> str:
@@ -68,9 +83,9 @@ def _joint_status(angle: float, lo: float, hi: float, near_fraction: float) -> s
 class _JointChart(Flowable):
     """The seven joint angles of a hand against their limits (degrees), drawn with canvas
     calls: a grey bar per joint's range with pale amber ends within ``near_fraction`` of a
-    limit, the angle as a square (green inside, amber near a limit, red at it), and where
-    the reported posture is a collision-free one, the colliding natural one as a hollow
-    diamond."""
+    limit, the angle as a square (green inside, amber near a limit, red at it), where the
+    reported posture is a collision-free one, the colliding natural one as a hollow
+    diamond, and where the point has a task, the joint's range over it as a black line."""
 
     _LABEL_W = 30 * mm
     _VALUE_W = 19 * mm
@@ -90,8 +105,10 @@ class _JointChart(Flowable):
         other = natural or (resolved if resolved.get("found") else {})
         self.q_res = ({j: float(other["q_deg"][j]) for j in JOINT_NAMES}
                       if other.get("q_deg") else None)
+        self.task = task_ranges(hand)
         values = [v for j in JOINT_NAMES for v in (*self.limits[j], self.q[j])]
         values += list(self.q_res.values()) if self.q_res else []
+        values += [v for r in self.task.values() for v in r] if self.task else []
         self.axis_lo = 30.0 * math.floor(min(values) / 30.0)
         self.axis_hi = 30.0 * math.ceil(max(values) / 30.0)
 
@@ -150,6 +167,13 @@ class _JointChart(Flowable):
                 c.setStrokeColor(_RESOLVED_INK)
                 c.setLineWidth(0.9)
                 c.drawPath(path, stroke=1, fill=0)
+            if self.task:
+                a, b = (self._x(v) for v in self.task[joint])
+                c.setStrokeColor(_TASK_INK)
+                c.setLineWidth(1.3)
+                c.line(a, yc, b, yc)
+                for x in (a, b):
+                    c.line(x, yc - 2.2, x, yc + 2.2)
             status = _joint_status(q, lo, hi, self.near_fraction)
             r, g, b = _MARKER_RGB[status]
             c.setFillColor(colors.Color(r / 255, g / 255, b / 255))

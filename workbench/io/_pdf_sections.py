@@ -22,7 +22,13 @@ from reportlab.platypus import (
 
 from workbench.core.checks import SEVERITIES, rula_action
 from workbench.core.transforms import is_number
-from workbench.io._pdf_figures import _chart_legend, _JointChart, _no_picture, _picture
+from workbench.io._pdf_figures import (
+    _chart_legend,
+    _JointChart,
+    _no_picture,
+    _picture,
+    task_ranges,
+)
 from workbench.io._pdf_style import (
     _BODY_W,
     _CHART_W,
@@ -352,8 +358,8 @@ def _hand_blocks(ix: _Index, cell: Mapping, hand: Mapping,
     left.append(_rula_grid(ix, hand["rula"]))
     right: list[Flowable] = [_p(heading, "body"), Spacer(1, 1 * mm),
                              _JointChart(hand, ix.near_fraction),
-                             _p(_esc(_chart_legend(ix.near_fraction, _resolved_found(hand))),
-                                "tiny"),
+                             _p(_esc(_chart_legend(ix.near_fraction, _resolved_found(hand),
+                                                   task_ranges(hand) is not None)), "tiny"),
                              Spacer(1, 1 * mm),
                              _p(_posture_text(hand), "small"),
                              _p(_clearance_text(hand["clearance"]), "small")]

@@ -26,6 +26,10 @@ with its unit in the header (:data:`FIXED_COLUMNS`, in this order):
 - the collision-free posture: ``resolved_found``, ``resolved_swivel_change_deg``,
   ``resolved_spin_change_deg``, ``resolved_max_joint_change_deg``,
   ``resolved_min_clearance_mm``, ``resolved_<joint>_deg``, ``resolved_reason``;
+- the task followed as a motion (empty for a point held still, from its ``task``
+  finding): ``task_travel`` (deg of a turn, mm of a push or pull), ``task_unit``,
+  ``task_steps``, ``task_regrasps``, ``task_worst_at`` (where the worst step is),
+  ``task_<joint>_min_deg`` and ``task_<joint>_max_deg`` (each joint's range over the task);
 - ``findings`` (``code:severity`` joined by ``; ``) and ``finding_reasons`` (joined by
   `` | ``).
 
@@ -89,17 +93,24 @@ _RESOLVED_COLUMNS = (
     *(f"resolved_{j}_deg" for j in JOINT_NAMES),
     "resolved_reason",
 )
+_TASK_COLUMNS = (
+    "task_travel", "task_unit", "task_steps", "task_regrasps", "task_worst_at",
+    *(f"task_{j}_{end}_deg" for j in JOINT_NAMES for end in ("min", "max")),
+)
 _FINDING_COLUMNS = ("findings", "finding_reasons")
 
 #: Every column but the document's extra RULA figures, in file order (those follow the
 #: known RULA columns).
 FIXED_COLUMNS: tuple[str, ...] = (_CELL_COLUMNS + _POSTURE_COLUMNS + _RULA_COLUMNS
-                                  + _CLEARANCE_COLUMNS + _RESOLVED_COLUMNS + _FINDING_COLUMNS)
+                                  + _CLEARANCE_COLUMNS + _RESOLVED_COLUMNS + _TASK_COLUMNS
+                                  + _FINDING_COLUMNS)
 _BOOL_COLUMNS = frozenset({"converged", "resolved_found"})
-_INT_COLUMNS = frozenset(f"rula_{k}" for k in RULA_KNOWN)
+_FLOAT_COLUMNS = frozenset({"task_travel", "task_worst_at"})
+_INT_COLUMNS = frozenset(f"rula_{k}" for k in RULA_KNOWN) | {"task_steps", "task_regrasps"}
 _LIST_COLUMNS = frozenset({"parts_hit"})
 _STR_COLUMNS = frozenset(_CELL_COLUMNS) | {"rula_action", "nearest_part", "clearance_segment",
-                                           "resolved_reason", "findings", "finding_reasons"}
+                                           "resolved_reason", "findings", "finding_reasons",
+                                           "task_unit"}
 _PART_SEPARATOR = ";"
 
 
@@ -162,6 +173,13 @@ def _hand_row(hand: Mapping | None) -> dict[str, Any]:
         if resolved["found"]:
             for joint in JOINT_NAMES:
                 row[f"resolved_{joint}_deg"] = resolved["q_deg"][joint]
+    task = next((f.get("figures") or {} for f in hand["findings"] if f["code"] == "task"), {})
+    if "travel" in task:
+        row.update(task_travel=task["travel"], task_unit=task["unit"],
+                   task_steps=task["steps"], task_regrasps=len(task["regrasps_at"]),
+                   task_worst_at=task.get("worst_at"))
+        for joint, (lo, hi) in task["joint_ranges_deg"].items():
+            row[f"task_{joint}_min_deg"], row[f"task_{joint}_max_deg"] = lo, hi
     return row
 
 
@@ -258,7 +276,7 @@ def _parser(column: str) -> Callable[[str], Any]:
         return int
     if column in _STR_COLUMNS:
         return _unneutralised
-    if column.endswith(("_deg", "_mm")):
+    if column.endswith(("_deg", "_mm")) or column in _FLOAT_COLUMNS:
         return float
     if column.startswith("rula_"):  # further RULA scores without a unit
         return lambda text: int(text) if text.lstrip("+-").isdigit() else float(text)
