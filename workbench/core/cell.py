@@ -188,8 +188,7 @@ def _judge_motion(point, manikin, side, arm: Arm, sol: Solution, target: Target,
         return solution_at(arm, fresh, resolved.q_deg, resolved.hand2grasp) \
             if resolved.found else fresh
     motion = follow(arm, path, sol, w2s, settings,
-                    regrasp=regrasp if path.kind == "turn" else None,
-                    clear=None if moving is None else moving.clear)
+                    regrasp=regrasp if path.kind == "turn" else None, obstacles=moving)
     return (motion.with_world(arm, s2w),
             _motion_finding(manikin, side, arm, motion, moving, settings))
 
@@ -208,10 +207,14 @@ class _MovingControl:
         self.rest = world if part is None else world.without((part,))
         self.control = None if part is None else world.only((part,))
 
-    def _arm(self, q_deg: np.ndarray):
-        f = forward_many(self.arm, np.radians(np.asarray(q_deg))[None])
+    def _arms(self, q_deg: np.ndarray):
+        """Each posture of ``q_deg`` ((k, 7)) as the collision queries take it: shoulder,
+        elbow, wrist and hand rotation in the product frame (one forward pass for all)."""
+        f = forward_many(self.arm, np.radians(np.asarray(q_deg, dtype=float)))
         rot, at = self.rot, self.at
-        return at, rot @ f.elbow[0] + at, rot @ f.wrist[0] + at, rot @ f.hand[0, :3, :3]
+        elbows, wrists = f.elbow @ rot.T + at, f.wrist @ rot.T + at
+        hands = rot @ f.hand[:, :3, :3]
+        return [(at, e, w, h) for e, w, h in zip(elbows, wrists, hands, strict=True)]
 
     def _carried_back(self, points_and_hand, i: int):
         back = np.linalg.inv(self.path.motions[i])
@@ -219,17 +222,24 @@ class _MovingControl:
         *points, hand = points_and_hand
         return (*(r @ p + t for p in points), r @ hand)
 
+    def first_clear(self, q_deg: np.ndarray, i: int) -> int | None:
+        """``motion.Obstacles``: the first of the postures clear of the product at step
+        ``i``, or None."""
+        for k, pose in enumerate(self._arms(q_deg)):
+            if self.rest.arm_collides(*pose, self.volumes, self.part):
+                continue
+            if self.control is None or not self.control.arm_collides(
+                    *self._carried_back(pose, i), self.volumes, self.part):
+                return k
+        return None
+
     def clear(self, q_deg: np.ndarray, i: int) -> bool:
-        pose = self._arm(q_deg)
-        if self.rest.arm_collides(*pose, self.volumes, self.part):
-            return False
-        return self.control is None or not self.control.arm_collides(
-            *self._carried_back(pose, i), self.volumes, self.part)
+        return self.first_clear(np.asarray(q_deg)[None], i) == 0
 
     def clearance(self, q_deg: np.ndarray, i: int):
         """The clearance of the posture at step ``i``: to the rest, or, where the arm is
         clear of the rest, to the moving control."""
-        pose = self._arm(q_deg)
+        (pose,) = self._arms(np.asarray(q_deg)[None])
         c = self.rest.arm_clearance(*pose, self.volumes, self.part)
         if c.collides or self.control is None:
             return c

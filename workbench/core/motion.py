@@ -27,6 +27,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -42,6 +43,7 @@ __all__ = [
     "STEP_DEG",
     "STEP_M",
     "Motion",
+    "Obstacles",
     "TaskPath",
     "follow",
     "moved_target",
@@ -67,6 +69,14 @@ _CLEAR_CHECKS = len(_SWIVEL_OFFSETS)
 #: its hand turned more than this (deg), does not reach it.
 _REACH_TOL_M = 1e-3
 _REACH_TOL_DEG = 0.5
+
+
+class Obstacles(Protocol):
+    """The product as a motion meets it: which of some postures (shoulder frame, degrees)
+    is the first clear of it with the control where it is at step ``i``."""
+
+    def first_clear(self, q_deg: np.ndarray, i: int) -> int | None:
+        """The index of the first of ``q_deg`` ((k, 7)) clear of the product, or None."""
 
 
 @dataclass(frozen=True)
@@ -266,13 +276,13 @@ def _reaches(arm: Arm, q_deg: np.ndarray, grasp: np.ndarray) -> np.ndarray:
 def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray,
            settings: Settings,
            regrasp: Callable[[int], Solution | None] | None = None,
-           clear: Callable[[np.ndarray, int], bool] | None = None) -> Motion:
+           obstacles: Obstacles | None = None) -> Motion:
     """The arm at every step of ``path``, from the static posture ``start`` (step 0).
 
     At each step the hand holds the moved control; of the postures that do (the step's
     swivel family), the motion takes one continuous with the step before: no joint moves
     more than :data:`JUMP_DEG`. Of those it prefers, in order, one clear of the product
-    (``clear``), one with no joint at a limit, then the one nearest the last swivel: a
+    (``obstacles``), one with no joint at a limit, then the one nearest the last swivel: a
     person keeps the arm as it is while it serves. Where every one would put a joint at its
     limit (or none holds the control), ``regrasp`` may take the control afresh.
 
@@ -292,10 +302,11 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
         ``regrasp(i)``: the most natural posture holding the control as it is at step ``i``
         (a fresh grasp), or None; given for a turn, where a person lets go and takes the
         knob again rather than force a joint to its limit.
-    clear : callable, optional
-        ``clear(q_deg, i)``: whether a posture is clear of the product as it is at step
-        ``i`` (the control moved).
+    obstacles : Obstacles, optional
+        The product as it is at each step (the control moved), to keep the arm clear of.
     """
+    clear = None if obstacles is None else (
+        lambda q, i: obstacles.first_clear(np.asarray(q)[None], i) == 0)
     n = len(path)
     h2g = arm.hand2grasp if start.hand2grasp is None else start.hand2grasp
     held = _hand_frame(start, arm)  # the hand frame at progress 0, shoulder frame
@@ -317,8 +328,7 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
         grasp = _grasps(held, path.motions[i:i + 1], world2shoulder, arm.hand2grasp)[0]
         # Where the last step collided, the motion does not look for a clear posture
         # again at every step (the static posture's finding says why): the best is checked.
-        step = _continuous_step(arm, grasp, q[i - 1], swivel, settings,
-                                None if clear is None else lambda q, i=i: clear(q, i),
+        step = _continuous_step(arm, grasp, q[i - 1], swivel, settings, obstacles, i,
                                 checks=1 if collides[i - 1] else _CLEAR_CHECKS)
         stuck = step is None or step[1] == 2 or (step[3] and not collides[i - 1])
         if stuck and regrasp is not None and (
@@ -327,7 +337,7 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
             tried = i  # a fresh grasp that does not help now will not a step later
             fresh = regrasp(i)
             if fresh is not None and fresh.converged and path.round:
-                fresh = _wound(arm, path, i, fresh, world2shoulder, settings, clear)
+                fresh = _wound(arm, path, i, fresh, world2shoulder, settings, obstacles)
             if fresh is not None and fresh.converged:
                 fresh_severity = int(joint_limit_severity(fresh.q[None], arm, settings)[0])
                 fresh_hits = clear is not None and not clear(fresh.q, i)
@@ -336,7 +346,7 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
                 if (step is None or _badness(fresh_severity, fresh_hits)
                         < _badness(step[1], step[3])) and \
                         _lasts(arm, path, i, fresh, fresh_held, world2shoulder, settings,
-                               clear):
+                               obstacles):
                     regrasps.append(i)
                     h2g = arm.hand2grasp if fresh.hand2grasp is None else fresh.hand2grasp
                     held = fresh_held
@@ -363,7 +373,7 @@ REGRASP_MIN_DEG = 30.0
 
 
 def _lasts(arm: Arm, path: TaskPath, i: int, fresh: Solution, held: np.ndarray,
-           world2shoulder: np.ndarray, settings: Settings, clear) -> bool:
+           world2shoulder: np.ndarray, settings: Settings, obstacles) -> bool:
     """Whether a fresh grasp at step ``i`` carries the turn :data:`REGRASP_MIN_DEG` further
     (or to its end) with no joint at a limit."""
     q, swivel = fresh.q, float(fresh.swivel_deg)
@@ -372,8 +382,7 @@ def _lasts(arm: Arm, path: TaskPath, i: int, fresh: Solution, held: np.ndarray,
         if abs(math.degrees(path.progress[j] - start)) > REGRASP_MIN_DEG + 1e-6:
             return True
         grasp = _grasps(held, path.motions[j:j + 1], world2shoulder, arm.hand2grasp)[0]
-        step = _continuous_step(arm, grasp, q, swivel, settings,
-                                None if clear is None else lambda q, j=j: clear(q, j))
+        step = _continuous_step(arm, grasp, q, swivel, settings, obstacles, j)
         if step is None or step[1] == 2:
             return False
         q, swivel = step[0], step[2]
@@ -387,7 +396,7 @@ _WIND_BACK_DEG = (90.0, 75.0, 60.0, 45.0, 30.0, 15.0)
 
 
 def _wound(arm: Arm, path: TaskPath, i: int, fresh: Solution, world2shoulder: np.ndarray,
-           settings: Settings, clear) -> Solution:
+           settings: Settings, obstacles) -> Solution:
     """The fresh grasp ``fresh`` of a round control at step ``i`` turned back about the
     control's axis as far as :data:`_WIND_BACK_DEG` allows with no joint at a limit and clear
     of the product (no further than the turn has left to go); ``fresh`` itself if none."""
@@ -403,12 +412,17 @@ def _wound(arm: Arm, path: TaskPath, i: int, fresh: Solution, world2shoulder: np
               for b in backs]
     batch = solve_many(arm, [Target.from_grasp(g) for g in grasps], adjust=False)
     severity = joint_limit_severity(np.array([s.q for s in batch]), arm, settings)
-    for k, sol in enumerate(batch):
-        if sol.converged and severity[k] < 2 and (clear is None or clear(sol.q, i)):
-            # solved for the arm's own grasp frame on the wound hand: the fingers as fresh's
-            hand = sol.grasp @ np.linalg.inv(arm.hand2grasp)
-            return dataclasses.replace(sol, grasp=hand @ h2g, hand2grasp=h2g)
-    return fresh
+    fit = [k for k, sol in enumerate(batch) if sol.converged and severity[k] < 2]
+    if not fit:
+        return fresh
+    first = 0 if obstacles is None else obstacles.first_clear(
+        np.array([batch[k].q for k in fit]), i)
+    if first is None:
+        return fresh
+    sol = batch[fit[first]]
+    # Solved for the arm's own grasp frame on the wound hand: the fingers as fresh's.
+    hand = sol.grasp @ np.linalg.inv(arm.hand2grasp)
+    return dataclasses.replace(sol, grasp=hand @ h2g, hand2grasp=h2g)
 
 
 def _badness(severity: int, collides: bool) -> tuple:
@@ -418,7 +432,8 @@ def _badness(severity: int, collides: bool) -> tuple:
 
 
 def _continuous_step(arm: Arm, grasp: np.ndarray, previous: np.ndarray, swivel_deg: float,
-                     settings: Settings, clear, checks: int = _CLEAR_CHECKS):
+                     settings: Settings, obstacles: Obstacles | None, i: int,
+                     checks: int = _CLEAR_CHECKS):
     """The posture of the next step (see :func:`follow`): ``(q_deg, limit severity, swivel,
     collides)``, or None if no posture continuous with ``previous`` holds ``grasp``."""
     swivels = swivel_deg + _SWIVEL_OFFSETS
@@ -429,9 +444,10 @@ def _continuous_step(arm: Arm, grasp: np.ndarray, previous: np.ndarray, swivel_d
     severity = joint_limit_severity(q[ok], arm, settings)
     order = ok[np.lexsort((ok, severity))]  # no joint at a limit first, then the nearest
     severity = dict(zip(ok.tolist(), severity.tolist(), strict=True))
-    if clear is not None:
-        for k in order[:checks]:
-            if clear(q[k]):
-                return q[k], severity[k], float(swivels[k]), False
+    if obstacles is not None:
+        first = obstacles.first_clear(q[order[:checks]], i)
+        if first is not None:
+            k = order[first]
+            return q[k], severity[k], float(swivels[k]), False
     k = order[0]
-    return q[k], severity[k], float(swivels[k]), clear is not None
+    return q[k], severity[k], float(swivels[k]), obstacles is not None
