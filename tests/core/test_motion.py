@@ -256,3 +256,49 @@ def test_the_pdf_report_draws_and_explains_the_tasks_range(tmp_path):
     flat = re.sub(r"\s+", " ", text)
     assert "Black line: the joint's range over the task" in flat
     assert "turning 90 deg" in flat
+
+
+# -- free paths for scripts -----------------------------------------------------------------
+def _start_at(arm: Arm, point) -> object:
+    from workbench.core.posture import Target, solve_many
+
+    return solve_many(arm, [Target(np.asarray(point, dtype=float))])[0]
+
+
+def test_a_polyline_carries_the_hand_through_its_points():
+    from workbench.core.motion import follow, polyline_path
+
+    arm = Arm.preset("50M")
+    points = np.array([[0.10, 0.35, -0.20], [0.10, 0.45, -0.20], [0.20, 0.45, -0.10]])
+    path = polyline_path(points)
+    legs = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    assert path.progress[-1] == pytest.approx(legs.sum())
+    assert np.diff(path.progress).max() <= 0.005 + 1e-12
+    start = _start_at(arm, points[0])
+    motion = follow(arm, path, start, np.eye(4), Settings())  # the shoulder frame itself
+    assert motion.reached.all() and motion.regrasps == ()
+    grasp = forward_many(arm, np.radians(motion.q_deg)).grasp[:, :3, 3]
+    np.testing.assert_allclose(grasp[0], points[0], atol=1e-3)
+    np.testing.assert_allclose(grasp[-1], points[-1], atol=1e-3)
+    corner = int(np.argmin(np.abs(path.progress - legs[0])))  # the middle point's step
+    np.testing.assert_allclose(grasp[corner], points[1], atol=2e-3)
+
+
+def test_the_papers_elliptic_path_is_its_eq_9():
+    """Eq. 9 by hand at s = 90 deg (sin s = 1) and s = sigma (v = 0)."""
+    from workbench.core.motion import elliptic_path
+
+    centre, a, b, sigma, mu, nu = np.array([0.0, 0.35, -0.05]), 0.06, 0.04, 90.0, 20.0, 5.0
+    path = elliptic_path(centre, a, b, sigma, mu, nu, steps=72)
+    m, n = math.radians(mu), math.radians(nu)
+    # s = 0: u = 0, v = b sin(-90 deg) = -b, into Eq. 9.
+    start = centre + np.array([-b * math.sin(m) * math.sin(n), b * math.sin(m) * math.cos(n),
+                               b * math.cos(m)])
+    np.testing.assert_allclose(path.origin, start, atol=1e-12)
+    points = path.origin + path.motions[:, :3, 3]
+    np.testing.assert_allclose(points[0], points[-1], atol=1e-12)  # one whole cycle
+    # s = 90 deg (step 18 of 72): u = a, v = b sin(0) = 0: the centre plus a along u.
+    u_axis = np.array([math.cos(n), math.sin(n), 0.0])
+    np.testing.assert_allclose(points[18], centre + a * u_axis, atol=1e-12)
+    with pytest.raises(ValueError, match="a_m, b_m"):
+        elliptic_path(centre, -0.1, 0.04, sigma, mu, nu)

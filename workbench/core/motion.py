@@ -36,7 +36,7 @@ from workbench.core.checks import Settings, joint_limit_bands, joint_limit_sever
 from workbench.core.kinematics import forward_many
 from workbench.core.posture import Solution, Target, solve_many, swivel_postures
 from workbench.core.scene import InteractionPoint
-from workbench.core.transforms import rotation_about
+from workbench.core.transforms import is_number, rotation_about
 
 __all__ = [
     "JUMP_DEG",
@@ -45,9 +45,11 @@ __all__ = [
     "Motion",
     "Obstacles",
     "TaskPath",
+    "elliptic_path",
     "follow",
     "moved_target",
     "moving_sides",
+    "polyline_path",
     "task_path",
 ]
 
@@ -95,6 +97,8 @@ class TaskPath:
     #: Whether the control looks the same turned about ``axis`` (a knob or cap turned about
     #: its own axis): then a hand may take it again anywhere round it.
     round: bool = False
+    #: A free path's first point, where the hand starts (None for a task's path).
+    origin: np.ndarray | None = None
 
     def turned(self, angle: float) -> np.ndarray:
         """A turn's rotation by ``angle`` (rad) about its axis line (4x4, product frame)."""
@@ -110,12 +114,15 @@ class TaskPath:
         """Where step ``i`` is, for people: "210 deg into the turn", "40 mm into the pull"."""
         if self.kind == "turn":
             return f"{abs(math.degrees(self.progress[i])):.0f} deg into the turn"
+        if self.kind == "path":
+            return f"{abs(self.progress[i]) * 1000.0:.0f} mm along the path"
         return f"{abs(self.progress[i]) * 1000.0:.0f} mm into the {self.kind}"
 
     @property
     def travel(self) -> str:
         """The whole task, for people: "turning 270 deg", "pulling 100 mm"."""
-        verb = {"turn": "turning", "push": "pushing", "pull": "pulling"}[self.kind]
+        verb = {"turn": "turning", "push": "pushing", "pull": "pulling",
+                "path": "moving along a path"}[self.kind]
         end = self.progress[-1]
         amount = (f"{abs(math.degrees(end)):.0f} deg" if self.kind == "turn"
                   else f"{abs(end) * 1000.0:.0f} mm")
@@ -191,6 +198,63 @@ def task_path(point: InteractionPoint) -> TaskPath | None:
     motions = np.tile(np.eye(4), (n, 1, 1))
     motions[:, :3, 3] = progress[:, None] * direction
     return TaskPath(task.kind, progress, motions)
+
+
+def polyline_path(points_m, step_m: float = STEP_M) -> TaskPath:
+    """A free path for scripts: the hand, holding what it holds, carried through ``points_m``
+    ((k, 3), metres, in the frame the motion is followed in; the first is where the hand
+    starts) at its own orientation, a step every ``step_m`` of the way (progress: metres
+    along it). Follow it with :func:`follow` from a posture at the first point.
+
+    Raises
+    ------
+    ValueError
+        For fewer than two points, a non-finite one, or a path of no length.
+    """
+    p = np.asarray(points_m, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2 or not np.all(np.isfinite(p)):
+        raise ValueError(f"points_m: expected two or more finite [x, y, z] points in metres, "
+                         f"got shape {p.shape}")
+    if not (0.0 < step_m <= 1.0):
+        raise ValueError(f"step_m: must lie in (0, 1] m, got {step_m!r}")
+    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    if length[-1] <= 0.0:
+        raise ValueError("points_m: the path has no length")
+    progress = np.linspace(0.0, length[-1], max(2, math.ceil(length[-1] / step_m) + 1))
+    at = np.stack([np.interp(progress, length, p[:, k]) for k in range(3)], axis=1)
+    motions = np.tile(np.eye(4), (len(progress), 1, 1))
+    motions[:, :3, 3] = at - p[0]
+    return TaskPath("path", progress, motions, origin=p[0].copy())
+
+
+def elliptic_path(centre_m, a_m: float, b_m: float, sigma_deg: float, mu_deg: float,
+                  nu_deg: float, steps: int = 72) -> TaskPath:
+    """The seed paper's periodic motion (section 4, Eqs. 6, 7 and 9): one cycle of
+    ``u = a sin s``, ``v = b sin(s - sigma)`` on the plane whose u-axis is horizontal at
+    ``nu`` from x and whose normal is tilted ``mu`` from the horizontal, centred on
+    ``centre_m`` (shoulder frame, metres), ``steps`` steps from ``s = 0``; for
+    :func:`follow` from a posture at the path's first point, ``origin`` (progress: metres
+    along it)."""
+    if not (is_number(a_m) and is_number(b_m) and 0.0 <= a_m <= 1.0 and 0.0 <= b_m <= 1.0
+            and a_m + b_m > 0.0):
+        raise ValueError(f"a_m, b_m: the ellipse's half-axes in metres (0 to 1, not both 0), "
+                         f"got {a_m!r} and {b_m!r}")
+    if not (isinstance(steps, int) and 4 <= steps <= 10_000):
+        raise ValueError(f"steps: an integer from 4 to 10000, got {steps!r}")
+    s = np.linspace(0.0, 2.0 * math.pi, steps + 1)
+    mu, nu, sigma = (math.radians(v) for v in (mu_deg, nu_deg, sigma_deg))
+    centre = np.asarray(centre_m, dtype=float)
+    u, v = a_m * np.sin(s), b_m * np.sin(s - sigma)
+    points = np.stack([  # Eq. 9
+        centre[0] + u * math.cos(nu) + v * math.sin(mu) * math.sin(nu),
+        centre[1] + u * math.sin(nu) - v * math.sin(mu) * math.cos(nu),
+        centre[2] - v * math.cos(mu),
+    ], axis=1)
+    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0),
+                                                             axis=1))])
+    motions = np.tile(np.eye(4), (len(points), 1, 1))
+    motions[:, :3, 3] = points - points[0]  # the cycle's own samples, not resampled
+    return TaskPath("path", length, motions, origin=points[0].copy())
 
 
 def moving_sides(point: InteractionPoint) -> tuple[str, ...]:

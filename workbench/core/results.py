@@ -292,7 +292,8 @@ def motion_captions(cell: dict, point_label: str) -> list[str]:
     moving = next(h for h in cell["hands"] if h.get("motion") and h["motion"].get("elbow_mm"))
     motion = moving["motion"]
     unit = motion["unit"]
-    verb = {"turn": "turned", "push": "pushed", "pull": "pulled"}[motion["kind"]]
+    verb = {"turn": "turned", "push": "pushed", "pull": "pulled",
+            "path": "moved"}[motion["kind"]]
     total = abs(motion["progress"][-1])
     regrasps = set(motion.get("regrasps_at") or ())
     out = []

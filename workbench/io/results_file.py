@@ -206,7 +206,7 @@ def _check_hand(hand: Mapping, where: str) -> None:
 def _check_motion(motion: Mapping, where: str) -> None:
     """A hand's motion over its task: as many steps of progress, joint angles and reached
     flags, the angles seven finite numbers a step."""
-    _string(motion, "kind", where, choices=TASK_KINDS)
+    _string(motion, "kind", where, choices=(*TASK_KINDS, "path"))
     _string(motion, "unit", where, choices=("deg", "mm"))
     progress = _sequence(motion, "progress", where)
     q = _sequence(motion, "q_deg", where)
