@@ -302,3 +302,34 @@ def test_the_papers_elliptic_path_is_its_eq_9():
     np.testing.assert_allclose(points[18], centre + a * u_axis, atol=1e-12)
     with pytest.raises(ValueError, match="a_m, b_m"):
         elliptic_path(centre, -0.1, 0.04, sigma, mu, nu)
+
+
+def test_a_lever_swings_its_grip_on_an_arc_about_its_pivot(tmp_path):
+    """A lever's grip 150 mm above its pivot, pulled 30 deg towards the person: the grip's
+    path is an arc of radius 150 mm about the pivot (not a turn in place), and the layout
+    file keeps the pivot."""
+    from workbench.io.layout_file import load_layout, save_layout
+
+    pivot = np.array([0.15, 0.40, 0.90])
+    grip = pivot + np.array([0.0, 0.0, 0.15])
+    point = InteractionPoint("lever", "Lever", Cylinder(centre=tuple(grip), axis=(1, 0, 0),
+                             radius=0.012, length=0.10), "cylindrical", "right",
+                             task=Task("turn", angle_deg=30.0, direction=(1, 0, 0),
+                                       pivot=pivot))
+    path = task_path(point)
+    assert not path.round
+    moved = path.motions[:, :3, :3] @ grip + path.motions[:, :3, 3]
+    np.testing.assert_allclose(np.linalg.norm(moved - pivot, axis=1), 0.15, atol=1e-12)
+    # 30 deg right-handed about +x: z goes to z cos a + (x cross z) sin a = (0, -sin a,
+    # cos a): the grip comes towards the person (-y) and down.
+    np.testing.assert_allclose(moved[-1], pivot + 0.15 * np.array(
+        [0.0, -math.sin(math.radians(30)), math.cos(math.radians(30))]), atol=1e-12)
+    _, hand = _analyze(point)
+    assert hand.motion is not None and len(hand.motion.path) == 7
+    layout = Layout(name="lever", parts=[], points=[point], manikins=default_manikins())
+    save_layout(layout, tmp_path / "lever.json")
+    assert '"pivot_mm": [150' in (tmp_path / "lever.json").read_text()
+    back = load_layout(tmp_path / "lever.json").point("lever").task
+    np.testing.assert_allclose(back.pivot, pivot, atol=1e-12)
+    with pytest.raises(ValueError, match="pivot: only a turn has a pivot"):
+        Task("push", distance_m=0.01, pivot=pivot)

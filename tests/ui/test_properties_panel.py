@@ -198,6 +198,18 @@ def test_task_direction_is_kept(qtbot, panel, layout, signals):
     assert task.direction == pytest.approx([0.0, -1.0, 0.0])
 
 
+def test_a_levers_pivot_is_kept_when_its_angle_is_edited(qtbot, panel, layout, signals):
+    old = layout.point("knob_speed")
+    pivot = np.asarray(old.primitive.centre) + np.array([0.0, 0.0, -0.1])
+    layout.replace_point(dataclasses.replace(old, task=Task(
+        "turn", angle_deg=90.0, direction=(1.0, 0.0, 0.0), pivot=pivot)))
+    panel.show_item("point", "knob_speed")
+    type_into(qtbot, spin(panel, "point_task_angle"), "45")
+    task = edited_points(signals)[0].task
+    assert task.angle_deg == pytest.approx(45.0)
+    assert task.pivot == pytest.approx(pivot) and task.direction == pytest.approx([1, 0, 0])
+
+
 def test_outside_change_refreshes_without_emitting(qtbot, panel, layout, signals):
     panel.show_item("point", "knob_speed")
     old = layout.point("knob_speed")

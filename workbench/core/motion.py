@@ -184,9 +184,11 @@ def task_path(point: InteractionPoint) -> TaskPath | None:
         angle = math.radians(task.angle_deg)
         n = max(2, math.ceil(abs(task.angle_deg) / STEP_DEG) + 1)
         progress = np.linspace(0.0, angle, n)
-        axis, centre = _axis_of(point), _centre_of(point)
-        path = TaskPath("turn", progress, np.empty((n, 4, 4)), axis, centre,
-                        _is_round_about(point.primitive, axis))
+        axis = _axis_of(point)
+        # A lever swings about its pivot; a knob turns about its own centre.
+        centre = _centre_of(point) if task.pivot is None else np.asarray(task.pivot, float)
+        round_ = task.pivot is None and _is_round_about(point.primitive, axis)
+        path = TaskPath("turn", progress, np.empty((n, 4, 4)), axis, centre, round_)
         for i, a in enumerate(progress):
             path.motions[i] = path.turned(a)
         return path

@@ -301,6 +301,10 @@ class Task(_ValueItem):
         Product frame, normalised. For a turn the axis turned about; for a push or pull the
         direction the hand moves (default: into a push point's surface, ``-normal``, and out
         of it for a pull). ``None`` takes the default from the primitive.
+    pivot : (3,) float or None
+        Turns only: a point of the axis turned about (metres, product frame): a lever's
+        pivot, about which the grip swings on an arc. ``None``: the primitive's centre (a
+        knob turning in place).
 
     A field that does not belong to the kind (an angle on a push) is refused rather than
     ignored: in a hand-edited file it is most likely a mistake about the kind.
@@ -310,6 +314,7 @@ class Task(_ValueItem):
     angle_deg: float | None = None
     distance_m: float | None = None
     direction: np.ndarray | None = None
+    pivot: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         _check_choice(self.kind, "kind", TASK_KINDS)
@@ -329,6 +334,10 @@ class Task(_ValueItem):
             object.__setattr__(self, "distance_m", distance)
         if self.direction is not None:
             object.__setattr__(self, "direction", _check_direction(self.direction, "direction"))
+        if self.pivot is not None:
+            if self.kind != "turn":
+                raise ValueError(f"pivot: only a turn has a pivot, not a {self.kind}")
+            object.__setattr__(self, "pivot", _check_vector(self.pivot, "pivot"))
 
 
 @dataclass(frozen=True, eq=False)

@@ -246,9 +246,10 @@ class _Reader:
                 angle_deg=_num(d["angle_deg"]) if "angle_deg" in d else None,
                 distance_m=_m_from_mm(d["distance_mm"]) if "distance_mm" in d else None,
                 direction=_direction(d["direction"]) if "direction" in d else None,
+                pivot=[_m_from_mm(v) for v in d["pivot_mm"]] if "pivot_mm" in d else None,
             )
         except ValueError as exc:
-            self.report.model_error(path, exc, {"distance_m": "distance_mm"})
+            self.report.model_error(path, exc, {"distance_m": "distance_mm", "pivot": "pivot_mm"})
             return False, None
 
     def primitive(self, path: _PathT, d: Mapping[str, Any]):
@@ -296,6 +297,8 @@ class _Reader:
                 self.report.add((*tpath, "angle_deg"), f"only a turn has an angle, not a {kind}")
             if kind == "turn" and "distance_mm" in task:
                 self.report.add((*tpath, "distance_mm"), "a turn has an angle, not a distance")
+            if kind in ("push", "pull") and "pivot_mm" in task:
+                self.report.add((*tpath, "pivot_mm"), f"only a turn has a pivot, not a {kind}")
             angle = task.get("angle_deg")
             if is_number(angle) and _num(angle) == 0.0:
                 self.report.add((*tpath, "angle_deg"), "must be non-zero")

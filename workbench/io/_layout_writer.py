@@ -77,6 +77,8 @@ def _task_to_file(task: Task) -> dict[str, Any]:
         out["distance_mm"] = _mm_from_m(task.distance_m)
     if task.direction is not None:
         out["direction"] = task.direction.tolist()
+    if task.pivot is not None:
+        out["pivot_mm"] = [_mm_from_m(v) for v in task.pivot]
     return out
 
 

@@ -312,6 +312,7 @@ _DEFS: dict[str, Any] = {
             "angle_deg": _angle_deg("turn only; non-zero"),
             "distance_mm": _positive_mm("push or pull only: travel (mm)"),
             "direction": _ref("direction"),
+            "pivot_mm": _ref("position_mm"),  # turn only: a lever's pivot (layout-format.md)
         },
         "required": ["kind"],
         "additionalProperties": False,

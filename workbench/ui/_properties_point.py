@@ -175,13 +175,17 @@ class PointPage:
         kind = self.point_task_kind.currentData()
         if kind is None:
             return None
-        direction = old.direction if old is not None and old.kind == kind else None
+        # What the form does not show (the direction, a lever's pivot) is kept while the
+        # kind stays: editing a lever's angle must not drop its pivot.
+        same = old is not None and old.kind == kind
+        direction = old.direction if same else None
+        pivot = old.pivot if same else None
         angle = distance = None
         if kind == "turn":
             angle = self._read(self.point_task_angle, 1.0) or None
         else:
             distance = self._read(self.point_task_distance, 1000.0) or None
-        return Task(kind, angle, distance, direction)
+        return Task(kind, angle, distance, direction, pivot)
 
     def point_from_form(self) -> InteractionPoint:
         """The point the form describes; ValueError (the model's message) if refused."""
