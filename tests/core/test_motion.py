@@ -333,3 +333,17 @@ def test_a_lever_swings_its_grip_on_an_arc_about_its_pivot(tmp_path):
     np.testing.assert_allclose(back.pivot, pivot, atol=1e-12)
     with pytest.raises(ValueError, match="pivot: only a turn has a pivot"):
         Task("push", distance_m=0.01, pivot=pivot)
+
+
+def test_a_live_drag_follows_the_task_unless_told_to_leave_it_to_the_analysis():
+    from workbench.core.live import LiveCell
+
+    point = _knob(90.0)
+    layout = Layout(name="rig", parts=[], points=[point],
+                    manikins=[m for m in default_manikins() if m.id == "50M"])
+    full = analyze(layout).to_dict()["cells"][0]
+    live = LiveCell(layout, "knob", "50M").update([0.0, 0.0, 0.0])
+    assert live == full  # exactly as the analysis: the task followed
+    quick = LiveCell(layout, "knob", "50M", follow_tasks=False).update([0.0, 0.0, 0.0])
+    assert all(f["code"] != "task" for h in quick["hands"] for f in h["findings"])
+    assert quick["hands"][0]["motion"] is None

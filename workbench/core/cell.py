@@ -96,10 +96,13 @@ def _hand_rotation(arm: Arm, sol: Solution) -> np.ndarray:
 
 # ---------------------------------------------------------------------------------------
 def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volumes,
-           settings: Settings, max_checks: int | None = None) -> HandResult:
+           settings: Settings, max_checks: int | None = None,
+           follow_task: bool = True) -> HandResult:
     """Reach, joint limits, RULA and collisions of one hand's posture. ``max_checks``: the
     collision-free search's budget (``None``: :func:`_resolve`'s own, as ``analyze`` uses;
     a live drag may give less, and a search cut short says so in its reason).
+    ``follow_task``: follow the point's task as a motion (as ``analyze`` does); a drag may
+    leave it to the analysis that follows it.
 
     Where the natural posture collides and a collision-free one exists within the arm's and
     the hand's freedom, that one is the hand's posture (judged, reported and drawn: what
@@ -139,7 +142,7 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
     if clearance is not None:
         findings.append(_collision_finding(clearance, resolved, natural, settings))
     motion = None
-    if point.task is not None and side in moving_sides(point):
+    if follow_task and point.task is not None and side in moving_sides(point):
         motion, finding = _judge_motion(point, manikin, side, arm, sol, target, world, volumes,
                                         settings)
         if finding is not None:

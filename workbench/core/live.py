@@ -63,6 +63,10 @@ class LiveCell:
         As ``analyze`` takes them (default: the layout's, or the default family).
     move_part : bool
         Move the point's part with it (default), or the point alone over a part that stays.
+    follow_tasks : bool
+        Follow the point's task as a motion at every update, as ``analyze`` does (default);
+        ``False`` judges the static posture only, two to three times faster: the window's
+        drag, whose release starts the analysis that follows the task.
     max_checks : int, optional
         The budget of collision queries the collision-free search may make per hand
         (``analyze`` uses 200). Smaller makes a colliding update faster; a cell whose
@@ -80,7 +84,8 @@ class LiveCell:
                  geometry: dict | CollisionWorld | None = None,
                  settings: Settings = DEFAULT_SETTINGS, *,
                  manikins: tuple[ManikinPlacement, ...] | None = None,
-                 max_checks: int | None = None, move_part: bool = True) -> None:
+                 max_checks: int | None = None, move_part: bool = True,
+                 follow_tasks: bool = True) -> None:
         if not isinstance(layout, Layout):
             raise ValueError(f"layout: must be a Layout, got {type(layout).__name__}")
         if max_checks is not None and (not isinstance(max_checks, int) or max_checks < 0):
@@ -97,6 +102,7 @@ class LiveCell:
         self._manikin = manikins[self._mi]
         self._settings = settings
         self._max_checks = max_checks
+        self._follow_tasks = bool(follow_tasks)
         if isinstance(geometry, CollisionWorld):
             self._world, self._owns_world = geometry, False
         elif geometry:
@@ -157,7 +163,8 @@ class LiveCell:
                 continue
             arm, sol, target = solve_one(self._arms[key], targets, settings)
             hands.append(judge(point, m, side, arm, sol, target, self._world, self._volumes,
-                                settings, max_checks=self._max_checks))
+                                settings, max_checks=self._max_checks,
+                                follow_task=self._follow_tasks))
         return cell_result(point, m, hands, unsolved, mi, 0).to_dict()
 
     # -- what the drag has moved ------------------------------------------------------------

@@ -107,8 +107,11 @@ class DragController(QObject):
         on_control = self.moves_with_part(point)
         before = [point] if not on_control else [self.layout.part(point.part)] + [
             p for p in self.layout.points if p.part == point.part]
+        # The static posture follows the mouse; the task's motion comes with the analysis
+        # the release starts (a motion at every move would cost the drag two thirds of
+        # its rate: docs/performance.md).
         live = LiveCell(self.layout, point_id, manikin, self.collision_geometry(),
-                        move_part=on_control)
+                        move_part=on_control, follow_tasks=False)
         self.current = Drag(point_id, manikin, item_label(self.layout, "point", point_id),
                             live, before)
         self.started.emit(point_id, manikin)
