@@ -273,8 +273,13 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
     moved = np.arange(len(path)) > 0
     problems, warnings = [], []
     if (i := _first(moved & ~motion.reached)) is not None:
+        # As for a static posture: out of reach only if the grasp point itself is; else it
+        # is the hand's turn that the joints cannot follow.
+        point_reachable = solve_many(arm, [Target(motion.target[i][:3, 3])],
+                                     adjust=False).converged[0]
         short_mm = motion.shortfall_m[i] * 1000.0
-        problems.append((i, f"out of reach by {short_mm:.0f} mm {path.at(i)}" if short_mm >= 1.0
+        problems.append((i, f"out of reach by {short_mm:.0f} mm {path.at(i)}"
+                         if short_mm >= 1.0 and not point_reachable
                          else f"the hand cannot follow the control within the joint ranges "
                               f"{path.at(i)}"))
     for level, bucket in ((2, problems), (1, warnings)):

@@ -282,6 +282,9 @@ class Motion:
     joint_bands: np.ndarray  # (n, 7) int: each joint's band (checks.joint_limit_bands)
     regrasps: tuple[int, ...]  # the steps where the hand let go and took it again
     hand2grasp: np.ndarray  # (n, 4, 4) the hand's grasp at each step (its fingers)
+    #: (n, 4, 4) the grasp frame each step must hold (shoulder frame, the arm's own grasp):
+    #: the moved control's, as the hand holds it then.
+    target: np.ndarray | None = None
     #: Each step's elbow, wrist and grasp frame in the product frame (metres), for drawing
     #: the motion and writing it; set by the cell that judged it (``with_world``).
     elbow: np.ndarray | None = None  # (n, 3)
@@ -387,11 +390,14 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
     severity[0] = joint_limit_severity(start.q[None], arm, settings)[0]
     collides[0] = clear is not None and not clear(start.q, 0)
     hand2grasp[0] = h2g
+    target = np.empty((n, 4, 4))
+    target[0] = _hand_frame(start, arm) @ arm.hand2grasp
     swivel = float(start.swivel_deg)
     lost = False  # a step not reached: the rest are solved in closed form only
     tried = 0  # the step of the last attempt to take the control afresh
     for i in range(1, n):
-        grasp = _grasps(held, path.motions[i:i + 1], world2shoulder, arm.hand2grasp)[0]
+        grasp = target[i] = _grasps(held, path.motions[i:i + 1], world2shoulder,
+                                    arm.hand2grasp)[0]
         # Where the last step collided, the motion does not look for a clear posture
         # again at every step (the static posture's finding says why): the best is checked.
         step = _continuous_step(arm, grasp, q[i - 1], swivel, settings, obstacles, i,
@@ -416,6 +422,8 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
                     regrasps.append(i)
                     h2g = arm.hand2grasp if fresh.hand2grasp is None else fresh.hand2grasp
                     held = fresh_held
+                    target[i] = _grasps(held, path.motions[i:i + 1], world2shoulder,
+                                        arm.hand2grasp)[0]
                     step = (fresh.q, fresh_severity, float(fresh.swivel_deg), fresh_hits)
         if step is None:  # no posture holds it: the engine's nearest, flagged
             sol = solve_many(arm, [Target.from_grasp(grasp)], adjust=not lost)[0]
@@ -429,7 +437,8 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
             reached[i] = True
         hand2grasp[i] = h2g
     return Motion(path, q, reached, shortfall, severity, collides,
-                  joint_limit_bands(q, arm, settings), tuple(regrasps), hand2grasp)
+                  joint_limit_bands(q, arm, settings), tuple(regrasps), hand2grasp,
+                  target=target)
 
 
 #: A re-grasp must let the turn go on at least this far (deg) before a joint reaches its
