@@ -90,3 +90,13 @@ def test_a_point_without_a_task_has_no_video(tmp_path, capsys):
     assert code == 2
     assert "has no task" in capsys.readouterr().err
     assert not (tmp_path / "v.mp4").exists()
+
+
+def test_each_frame_holds_the_whole_person_and_a_close_up_of_the_hand(cap_video):
+    """The right half frames the hand on the cap: the moving hand fills more of it than of
+    the whole-body half, so more of its pixels change over the turn."""
+    frames = _frames(cap_video / "cap.gif")
+    first, last = frames[0].astype(int), frames[-1].astype(int)
+    changed = np.any(np.abs(last - first) > 24, axis=-1)
+    half = changed.shape[1] // 2
+    assert changed[:, half:].mean() > 1.5 * changed[:, :half].mean()
