@@ -106,6 +106,24 @@ def _manikins_for(layout, names: str | None):
     return tuple(out)
 
 
+def _load_layout(path: Path, check_meshes: bool = True):
+    """The layout of a layout or session file, its warnings on stderr; a bad file is a
+    ``UsageError`` naming it and each problem."""
+    from workbench.io.layout_file import LayoutFileError, Session, load_document
+
+    try:
+        doc = load_document(path, check_meshes=check_meshes)
+    except LayoutFileError as exc:
+        lines = [str(exc)] + [f"  {p}" for p in exc.problems[1:]]
+        raise UsageError("\n".join(lines)) from None
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    layout = doc.layout if isinstance(doc, Session) else doc
+    for w in getattr(layout, "warnings", ()):
+        print(f"workbench: warning: {w}", file=sys.stderr)
+    return layout
+
+
 def _check_output(path: Path | None, flag: str) -> None:
     """Refuse an output the command could not write, before the long work, not after."""
     if path is None:

@@ -14,6 +14,7 @@ from workbench.cli._common import (
     UsageError,
     _check_output,
     _library_output_to_stderr,
+    _load_layout,
     _manikins_for,
     _ProgressBar,
     _written,
@@ -59,19 +60,9 @@ def _analyze_and_write(args):
     """Load, analyse and write the requested files (before anything is printed, so a reader
     that stops early cannot cost them)."""
     from workbench.core.analysis import analyze
-    from workbench.io.layout_file import LayoutFileError, Session, load_document
     from workbench.io.meshes import MeshError
 
-    try:
-        doc = load_document(args.file, check_meshes=not args.no_collision)
-    except LayoutFileError as exc:
-        lines = [str(exc)] + [f"  {p}" for p in exc.problems[1:]]
-        raise UsageError("\n".join(lines)) from None
-    except OSError as exc:
-        raise UsageError(f"{args.file}: cannot be read ({exc.strerror or exc})") from None
-    layout = doc.layout if isinstance(doc, Session) else doc
-    for w in getattr(layout, "warnings", ()):
-        print(f"workbench: warning: {w}", file=sys.stderr)
+    layout = _load_layout(args.file, check_meshes=not args.no_collision)
     manikins = _manikins_for(layout, args.manikins)
     bar = _ProgressBar(not args.quiet)
     geometry = meshes = None

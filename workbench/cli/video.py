@@ -12,6 +12,7 @@ from workbench.cli._common import (
     UsageError,
     _check_output,
     _library_output_to_stderr,
+    _load_layout,
     _manikins_for,
     _ProgressBar,
 )
@@ -68,18 +69,10 @@ def _cmd_video(args) -> int:
 
 def _render_and_write(args, size) -> int:
     from workbench.core.analysis import analyze
-    from workbench.io.layout_file import LayoutFileError, Session, load_document
     from workbench.io.meshes import MeshError
     from workbench.io.video import VideoError, write_video
 
-    try:
-        doc = load_document(args.file)
-    except LayoutFileError as exc:
-        lines = [str(exc)] + [f"  {p}" for p in exc.problems[1:]]
-        raise UsageError("\n".join(lines)) from None
-    except OSError as exc:
-        raise UsageError(f"{args.file}: cannot be read ({exc.strerror or exc})") from None
-    layout = doc.layout if isinstance(doc, Session) else doc
+    layout = _load_layout(args.file)
     if args.point not in {p.id for p in layout.points}:
         raise UsageError(f"--point {args.point!r}: no such point in {args.file}; the points "
                          f"are {', '.join(p.id for p in layout.points)}")

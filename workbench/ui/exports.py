@@ -66,6 +66,24 @@ class ExportController:
         if path:
             export(path)
 
+    def _progress(self, title: str, label: str, maximum: int):
+        """A window-modal progress dialog that can cancel, and the ``progress(done, total,
+        message)`` callback that moves it, lets events through and raises ``_Cancelled``
+        once it is cancelled (a long export renders on the GUI thread)."""
+        dialog = QProgressDialog(label, "Cancel", 0, maximum, self.messages.parent)
+        dialog.setWindowTitle(title)
+        dialog.setWindowModality(Qt.WindowModality.WindowModal)
+        dialog.setMinimumDuration(0)
+
+        def progress(done: int, total: int, message: str = "") -> None:
+            dialog.setValue(done)
+            dialog.setLabelText(message)
+            QApplication.processEvents()
+            if dialog.wasCanceled():
+                raise _Cancelled
+
+        return dialog, progress
+
     # -- CSV ----------------------------------------------------------------------------
     def export_csv_dialog(self) -> None:
         self._export_dialog("Export CSV", ".csv", "CSV (*.csv)", self.export_csv)
@@ -100,18 +118,8 @@ class ExportController:
         layout, results = self.results.layout, self.results.results
         cells = [c for c in results.get("cells", []) if c["point"] in layout.point_ids
                  and c["manikin"] in layout.manikin_ids]
-        dialog = QProgressDialog("Rendering the postures...", "Cancel", 0, len(cells) + 1,
-                                 self.messages.parent)
-        dialog.setWindowTitle("Export PDF")
-        dialog.setWindowModality(Qt.WindowModality.WindowModal)
-        dialog.setMinimumDuration(0)
-
-        def progress(done: int, total: int, message: str = "") -> None:
-            dialog.setValue(done)
-            dialog.setLabelText(message)
-            QApplication.processEvents()
-            if dialog.wasCanceled():
-                raise _Cancelled
+        dialog, progress = self._progress("Export PDF", "Rendering the postures...",
+                                          len(cells) + 1)
 
         try:
             images, overview = report_pictures(layout, results,
@@ -160,18 +168,7 @@ class ExportController:
         cell = self.results.cell(point_id, manikin_id) or {}
         hand = next((h for h in cell.get("hands", []) if h.get("motion")), None)
         steps = len(hand["motion"]["progress"]) if hand else 1
-        dialog = QProgressDialog("Rendering the motion...", "Cancel", 0, steps,
-                                 self.messages.parent)
-        dialog.setWindowTitle("Export Video")
-        dialog.setWindowModality(Qt.WindowModality.WindowModal)
-        dialog.setMinimumDuration(0)
-
-        def progress(done: int, total: int, message: str = "") -> None:
-            dialog.setValue(done)
-            dialog.setLabelText(message)
-            QApplication.processEvents()
-            if dialog.wasCanceled():
-                raise _Cancelled
+        dialog, progress = self._progress("Export Video", "Rendering the motion...", steps)
 
         try:
             frames = motion_frames(layout, results, point_id, manikin_id, size,
