@@ -1,0 +1,208 @@
+"""A task as a motion, judged: the hand's posture followed along the point's task
+(:mod:`workbench.core.motion`) and every step checked as a static posture is, for reach,
+joint limits, RULA and collisions, with the control's own part moving with it; the
+``task`` finding names the worst step and where along the path it is.
+
+Called by :func:`workbench.core.cell.judge` for a hand whose point has a task.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from workbench.core.arm import JOINT_NAMES, Arm
+from workbench.core.checks import (
+    SEVERITIES,
+    Finding,
+    Settings,
+    joint_limit_findings,
+    rula_score,
+)
+from workbench.core.kinematics import forward_many
+from workbench.core.motion import Motion, TaskPath, follow, moved_target, task_path
+from workbench.core.posture import Solution, Target, solve_many
+from workbench.core.transforms import MIRROR_X
+
+__all__ = ["judge_motion"]
+
+
+def judge_motion(point, manikin, side, arm: Arm, sol: Solution, target: Target, world,
+                 volumes, settings: Settings,
+                 take_afresh: Callable[[Target, Callable | None], Solution]
+                 ) -> tuple[Motion | None, Finding | None]:
+    """The hand's posture along the point's task from ``sol`` (step 0), and the finding that
+    judges it: its worst step, and where along the path it is.
+
+    ``take_afresh(target, clear)``: the posture taking the control afresh at ``target``
+    (the cell's own choice, collision-free where it can be; ``clear(q_deg)`` says whether a
+    posture is clear of the product as it then is, or is None without a product)."""
+    try:
+        path = task_path(point)
+    except ValueError as exc:
+        return None, Finding("task", "warning", f"the {point.task.kind} was not followed: "
+                             f"{exc}", {})
+    if path is None or not sol.converged:  # a control out of reach is not operated either
+        return None, None
+    w2s, s2w = manikin.world2shoulder(side), manikin.shoulder2world(side)
+
+    moving = None if world is None else _MovingControl(world, volumes, point.part, path, arm,
+                                                        s2w)
+
+    taken: list[Solution | None] = []
+
+    def regrasp(i: int) -> Solution | None:
+        """The control taken afresh as it is at step ``i``: as a static posture is chosen,
+        the collision-free one where the natural one collides. A round control turned about
+        its own axis looks the same at every step, and so does its fresh grasp."""
+        if path.round and taken:
+            return taken[0]
+        taken[:] = [_fresh_grasp(i)]
+        return taken[0]
+
+    def _fresh_grasp(i: int) -> Solution | None:
+        moved = moved_target(target, w2s @ path.motions[i] @ s2w)
+        return take_afresh(moved, None if moving is None else lambda q: moving.clear(q, i))
+    motion = follow(arm, path, sol, w2s, settings,
+                    regrasp=regrasp if path.kind == "turn" else None, obstacles=moving)
+    return (motion.with_world(arm, s2w),
+            _motion_finding(manikin, side, arm, motion, moving, settings))
+
+
+class _MovingControl:
+    """The product during a task: the control's own part (``point.part``) moves with it, as
+    a knob turns or a throttle slides (the layouts give every control its own part), the
+    rest stands still. The arm at step ``i`` is checked against the rest as it is and
+    against the control's part carried back by the step's motion ``M_i^-1``, where the part
+    is at rest: the same relative position."""
+
+    def __init__(self, world, volumes, part: str | None, path: TaskPath, arm: Arm,
+                 s2w: np.ndarray):
+        self.volumes, self.part, self.path, self.arm = volumes, part, path, arm
+        self.rot, self.at = s2w[:3, :3], s2w[:3, 3]
+        self.rest = world if part is None else world.without((part,))
+        self.control = None if part is None else world.only((part,))
+
+    def _arms(self, q_deg: np.ndarray):
+        """Each posture of ``q_deg`` ((k, 7)) as the collision queries take it: shoulder,
+        elbow, wrist and hand rotation in the product frame (one forward pass for all)."""
+        f = forward_many(self.arm, np.radians(np.asarray(q_deg, dtype=float)))
+        rot, at = self.rot, self.at
+        elbows, wrists = f.elbow @ rot.T + at, f.wrist @ rot.T + at
+        hands = rot @ f.hand[:, :3, :3]
+        return [(at, e, w, h) for e, w, h in zip(elbows, wrists, hands, strict=True)]
+
+    def _carried_back(self, points_and_hand, i: int):
+        back = np.linalg.inv(self.path.motions[i])
+        r, t = back[:3, :3], back[:3, 3]
+        *points, hand = points_and_hand
+        return (*(r @ p + t for p in points), r @ hand)
+
+    def first_clear(self, q_deg: np.ndarray, i: int) -> int | None:
+        """``motion.Obstacles``: the first of the postures clear of the product at step
+        ``i``, or None."""
+        for k, pose in enumerate(self._arms(q_deg)):
+            if self.rest.arm_collides(*pose, self.volumes, self.part):
+                continue
+            if self.control is None or not self.control.arm_collides(
+                    *self._carried_back(pose, i), self.volumes, self.part):
+                return k
+        return None
+
+    def clear(self, q_deg: np.ndarray, i: int) -> bool:
+        return self.first_clear(np.asarray(q_deg)[None], i) == 0
+
+    def clearance(self, q_deg: np.ndarray, i: int):
+        """The clearance of the posture at step ``i``: to the rest, or, where the arm is
+        clear of the rest, to the moving control."""
+        (pose,) = self._arms(np.asarray(q_deg)[None])
+        c = self.rest.arm_clearance(*pose, self.volumes, self.part)
+        if c.collides or self.control is None:
+            return c
+        mine = self.control.arm_clearance(*self._carried_back(pose, i), self.volumes,
+                                          self.part)
+        return mine if mine.collides else c
+
+
+def _first(mask: np.ndarray) -> int | None:
+    hits = np.flatnonzero(mask)
+    return int(hits[0]) if len(hits) else None
+
+
+def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingControl | None,
+                    settings: Settings) -> Finding:
+    """Reach, joint limits, RULA and collisions at every step; the finding names the worst
+    and the step where it first happens ("the wrist at its flexion limit 210 deg into the
+    turn"), and the re-grasps the motion needed."""
+    path: TaskPath = motion.path
+    frames = forward_many(arm, np.radians(motion.q_deg))
+    mirror = MIRROR_X if side == "left" else np.eye(3)
+    midline = abs(float(manikin.world_to_shoulder(side, manikin.position)[0]))
+    rula = np.array([rula_score(q, mirror @ e, mirror @ w, arm, midline, settings)
+                     .arm_wrist_score for q, e, w in zip(motion.q_deg, frames.elbow,
+                                                         frames.wrist, strict=True)])
+    # Step 0 is the static posture, judged by the hand's other findings: the motion's are
+    # what the task adds (a joint or a collision already a problem there is not repeated).
+    moved = np.arange(len(path)) > 0
+    problems, warnings = [], []
+    if (i := _first(moved & ~motion.reached)) is not None:
+        # As for a static posture: out of reach only if the grasp point itself is; else it
+        # is the hand's turn that the joints cannot follow.
+        point_reachable = solve_many(arm, [Target(motion.target[i][:3, 3])],
+                                     adjust=False).converged[0]
+        short_mm = motion.shortfall_m[i] * 1000.0
+        problems.append((i, f"out of reach by {short_mm:.0f} mm {path.at(i)}"
+                         if short_mm >= 1.0 and not point_reachable
+                         else f"the hand cannot follow the control within the joint ranges "
+                              f"{path.at(i)}"))
+    for level, bucket in ((2, problems), (1, warnings)):
+        if motion.limit_severity[0] >= level:
+            continue
+        if (i := _first(moved & (motion.limit_severity == level))) is not None:
+            worst_limit = next(f for f in joint_limit_findings(motion.q_deg[i], arm, settings)
+                               if f.severity == SEVERITIES[level])
+            bucket.append((i, f"{worst_limit.reason} {path.at(i)}"))
+    for bucket, score in ((problems, settings.rula_problem_score),
+                          (warnings, settings.rula_warning_score)):
+        if rula[0] < score and (i := _first(moved & (rula >= score))) is not None:
+            bucket.append((i, f"RULA arm and wrist score {rula[i]} {path.at(i)}"))
+            break
+    if moving is not None and not motion.collides[0] and (
+            i := _first(moved & motion.collides)) is not None:
+        c = moving.clearance(motion.q_deg[i], i)
+        if c.collides:
+            hit = max(c.hits, key=lambda h: -1 if math.isnan(h.depth_m) else h.depth_m)
+            depth = "" if math.isnan(hit.depth_m) else f" ({hit.depth_m * 1000:.0f} mm deep)"
+            problems.append((i, f"the {hit.segment} hits {', '.join(c.parts_hit)}{depth} "
+                                f"{path.at(i)}"))
+    if motion.regrasps:
+        where = ", ".join(path.at(i).split(" into")[0] for i in motion.regrasps)
+        count = len(motion.regrasps)
+        warnings.append((motion.regrasps[0], f"{count} re-grasp{'s' if count > 1 else ''} "
+                                             f"(at {where})"))
+    lo_hi = motion.joint_ranges_deg()
+    figures = {
+        "travel": round(_progress(path, len(path) - 1), 1),
+        "unit": "deg" if path.kind == "turn" else "mm",
+        "steps": len(path),
+        "regrasps_at": [round(_progress(path, i), 1) for i in motion.regrasps],
+        "joint_ranges_deg": {n: [round(float(a), 1), round(float(b), 1)]
+                             for n, (a, b) in zip(JOINT_NAMES, lo_hi, strict=True)},
+        "worst_rula": int(rula.max()),
+    }
+    if problems or warnings:
+        severity, items = ("problem", problems) if problems else ("warning", warnings)
+        items.sort()
+        figures["worst_at"] = round(_progress(path, items[0][0]), 1)
+        return Finding("task", severity, f"{path.travel}: "
+                       + "; ".join(text for _, text in items), figures)
+    return Finding("task", "ok", f"{path.travel}: within reach and the joint ranges "
+                                 "throughout", figures)
+
+
+def _progress(path: TaskPath, i: int) -> float:
+    """Step ``i``'s progress as a person reads it: degrees of a turn, mm of a push or pull."""
+    p = float(path.progress[i])  # a float, not numpy's: the figures go to JSON and CSV
+    return math.degrees(p) if path.kind == "turn" else p * 1000.0
