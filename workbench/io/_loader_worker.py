@@ -80,6 +80,18 @@ def _fail(out: str, message: str, code: int) -> None:
     sys.exit(code)
 
 
+def _address_space_bytes() -> int | None:
+    """This process's address space now (``VmSize``), or None where /proc cannot say."""
+    try:
+        with open("/proc/self/status", "rb") as f:
+            for line in f:
+                if line.startswith(b"VmSize:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
 def _limit_resources(job: dict) -> None:
     """Cap this process's address space and CPU time as the job says, before any import."""
     try:
@@ -233,6 +245,13 @@ def run(job_file: str) -> None:
     with open(job_file, encoding="utf-8") as f:
         job = json.load(f)
     out = job["out"]
+    limit = job.get("memory_limit_bytes")
+    in_use = _address_space_bytes()
+    if limit is not None and in_use is not None and in_use >= int(limit):
+        # Forked from the standing worker, the libraries are mapped already: a limit below
+        # them would fail the first allocation at random, often as a segfault.
+        _fail(out, f"the reader's libraries alone take {in_use >> 20} MB of address space, "
+                   "more than the limit", EXIT_OUT_OF_MEMORY)
     _limit_resources(job)
     try:
         _OPS[job["op"]](job)
