@@ -28,6 +28,10 @@ from workbench.core.transforms import MIRROR_X
 
 __all__ = ["judge_motion"]
 
+#: The share of a task's steps over which a RULA score must hold to count for the task
+#: (an ENGINEERING CHOICE, docs/sources.md: RULA scores held or repeated postures).
+_RULA_HELD_FRACTION = 0.25
+
 
 def judge_motion(point, manikin, side, arm: Arm, sol: Solution, target: Target, world,
                  volumes, settings: Settings,
@@ -164,10 +168,17 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
             worst_limit = next(f for f in joint_limit_findings(motion.q_deg[i], arm, settings)
                                if f.severity == SEVERITIES[level])
             bucket.append((i, f"{worst_limit.reason} {path.at(i)}"))
+    # RULA scores postures held or repeated, so a step's score counts only where the motion
+    # holds it: over at least a quarter of the task (and three steps), not one step that
+    # tips a band's edge.
+    held = max(3, math.ceil(_RULA_HELD_FRACTION * (len(path) - 1)))
     for bucket, score in ((problems, settings.rula_problem_score),
                           (warnings, settings.rula_warning_score)):
-        if rula[0] < score and (i := _first(moved & (rula >= score))) is not None:
-            bucket.append((i, f"RULA arm and wrist score {rula[i]} {path.at(i)}"))
+        over = moved & (rula >= score)
+        if rula[0] < score and over.sum() >= held:
+            i = _first(over)
+            bucket.append((i, f"RULA arm and wrist score {rula[i]} from {path.at(i)}, "
+                              f"over {over.sum()} of its {len(path) - 1} steps"))
             break
     if moving is not None and not motion.collides[0] and (
             i := _first(moved & motion.collides)) is not None:
