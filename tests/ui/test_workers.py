@@ -111,6 +111,22 @@ def test_cancel_stops_the_run_and_shows_nothing(runner, qtbot):
     assert finished == []
 
 
+def test_a_run_that_ends_as_the_window_closes_shows_nothing_and_raises_nothing(qtbot):
+    """What `workbench gui --quit-after` met: the window closed (shutdown released the
+    worker) while the run's result was still queued for the GUI thread."""
+    from PySide6.QtCore import QCoreApplication
+
+    runner = AnalysisRunner()
+    finished = []
+    runner.finished.connect(lambda *a: finished.append(a))
+    runner.start(load_layout(OPERATION_PANEL))
+    generation = runner._generation
+    runner.shutdown()  # cancels and releases the worker
+    runner._on_done(generation, {}, None, 0.1)  # the queued result, delivered late
+    QCoreApplication.processEvents()
+    assert finished == []
+
+
 def test_a_new_run_supersedes_the_running_one(runner, qtbot):
     """Run, then run again at once (an edit): only the second run's results arrive."""
     layout = load_layout(OPERATION_PANEL)

@@ -313,7 +313,9 @@ class AnalysisRunner(QObject):
 
     def _on_done(self, generation: int, results: dict, loaded, seconds: float) -> None:
         self._keep_geometry(loaded)
-        if self._current(generation):
+        # A run that ended as the window closed (shutdown released its worker before this
+        # queued call arrived) has no one left to show its results to.
+        if self._current(generation) and self._worker is not None:
             self.finished.emit(results, seconds, self._worker.layout,
                                self._worker._job.points is not None)
 
