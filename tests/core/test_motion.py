@@ -347,3 +347,28 @@ def test_a_live_drag_follows_the_task_unless_told_to_leave_it_to_the_analysis():
     quick = LiveCell(layout, "knob", "50M", follow_tasks=False).update([0.0, 0.0, 0.0])
     assert all(f["code"] != "task" for h in quick["hands"] for f in h["findings"])
     assert quick["hands"][0]["motion"] is None
+
+
+@pytest.mark.parametrize(("high_steps", "reported"), [(1, False), (2, False), (5, True)])
+def test_a_tasks_rula_counts_only_where_the_motion_holds_it(monkeypatch, high_steps,
+                                                            reported):
+    """RULA scores held postures: a score of 5 at one or two of a 90 deg turn's 18 moved
+    steps is a band's edge tipped, not the task's; over a quarter of them it is."""
+    from types import SimpleNamespace
+
+    from workbench.core import task_checks
+
+    calls = []
+
+    def scores(*args, **kwargs):  # step 0 first, then the moved steps in order
+        calls.append(None)
+        step = len(calls) - 1
+        return SimpleNamespace(arm_wrist_score=5 if 1 <= step <= high_steps else 3)
+
+    monkeypatch.setattr(task_checks, "rula_score", scores)
+    _, hand = _analyze(_knob(90.0))
+    assert len(calls) == len(hand.motion.path) == 19
+    reason = _task_finding(hand).reason
+    assert ("RULA arm and wrist score 5" in reason) is reported, reason
+    if reported:
+        assert f"over {high_steps} of its 18 steps" in reason
