@@ -110,23 +110,27 @@ class TaskPath:
     def __len__(self) -> int:
         return len(self.progress)
 
+    @property
+    def unit(self) -> str:
+        """How a person reads the progress: ``"deg"`` of a turn, ``"mm"`` of the others."""
+        return "deg" if self.kind == "turn" else "mm"
+
+    def shown(self, i: int) -> float:
+        """Step ``i``'s progress in :attr:`unit` (a float, not numpy's: figures go to JSON)."""
+        p = float(self.progress[i])
+        return math.degrees(p) if self.kind == "turn" else p * 1000.0
+
     def at(self, i: int) -> str:
         """Where step ``i`` is, for people: "210 deg into the turn", "40 mm into the pull"."""
-        if self.kind == "turn":
-            return f"{abs(math.degrees(self.progress[i])):.0f} deg into the turn"
-        if self.kind == "path":
-            return f"{abs(self.progress[i]) * 1000.0:.0f} mm along the path"
-        return f"{abs(self.progress[i]) * 1000.0:.0f} mm into the {self.kind}"
+        where = "along the path" if self.kind == "path" else f"into the {self.kind}"
+        return f"{abs(self.shown(i)):.0f} {self.unit} {where}"
 
     @property
     def travel(self) -> str:
         """The whole task, for people: "turning 270 deg", "pulling 100 mm"."""
         verb = {"turn": "turning", "push": "pushing", "pull": "pulling",
                 "path": "moving along a path"}[self.kind]
-        end = self.progress[-1]
-        amount = (f"{abs(math.degrees(end)):.0f} deg" if self.kind == "turn"
-                  else f"{abs(end) * 1000.0:.0f} mm")
-        return f"{verb} {amount}"
+        return f"{verb} {abs(self.shown(len(self) - 1)):.0f} {self.unit}"
 
 
 def _axis_of(point: InteractionPoint) -> np.ndarray:

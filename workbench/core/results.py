@@ -236,14 +236,12 @@ def motion_dict(motion: Motion) -> dict:
     """A hand's motion over its task as the results file holds it (docs/results-format.md):
     each step's progress (deg of a turn, mm of a push or pull) and joint angles."""
     path = motion.path
-    turn = path.kind == "turn"
-    progress = np.degrees(path.progress) if turn else path.progress * 1000.0
     return {
-        "kind": path.kind, "unit": "deg" if turn else "mm",
-        "progress": [round(float(p), 1) for p in progress],
+        "kind": path.kind, "unit": path.unit,
+        "progress": [round(path.shown(i), 1) for i in range(len(path))],
         "q_deg": np.round(motion.q_deg, 1).tolist(),
         "reached": [bool(r) for r in motion.reached],
-        "regrasps_at": [round(float(progress[i]), 1) for i in motion.regrasps],
+        "regrasps_at": [round(path.shown(i), 1) for i in motion.regrasps],
         "joint_states": motion.joint_bands.tolist(),
         **({} if motion.elbow is None else {
             "elbow_mm": [to_mm(p) for p in motion.elbow],

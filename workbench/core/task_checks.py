@@ -195,10 +195,10 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
                                              f"(at {where})"))
     lo_hi = motion.joint_ranges_deg()
     figures = {
-        "travel": round(_progress(path, len(path) - 1), 1),
-        "unit": "deg" if path.kind == "turn" else "mm",
+        "travel": round(path.shown(len(path) - 1), 1),
+        "unit": path.unit,
         "steps": len(path),
-        "regrasps_at": [round(_progress(path, i), 1) for i in motion.regrasps],
+        "regrasps_at": [round(path.shown(i), 1) for i in motion.regrasps],
         "joint_ranges_deg": {n: [round(float(a), 1), round(float(b), 1)]
                              for n, (a, b) in zip(JOINT_NAMES, lo_hi, strict=True)},
         "worst_rula": int(rula.max()),
@@ -206,14 +206,8 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
     if problems or warnings:
         severity, items = ("problem", problems) if problems else ("warning", warnings)
         items.sort()
-        figures["worst_at"] = round(_progress(path, items[0][0]), 1)
+        figures["worst_at"] = round(path.shown(items[0][0]), 1)
         return Finding("task", severity, f"{path.travel}: "
                        + "; ".join(text for _, text in items), figures)
     return Finding("task", "ok", f"{path.travel}: within reach and the joint ranges "
                                  "throughout", figures)
-
-
-def _progress(path: TaskPath, i: int) -> float:
-    """Step ``i``'s progress as a person reads it: degrees of a turn, mm of a push or pull."""
-    p = float(path.progress[i])  # a float, not numpy's: the figures go to JSON and CSV
-    return math.degrees(p) if path.kind == "turn" else p * 1000.0

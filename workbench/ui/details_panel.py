@@ -343,8 +343,8 @@ class DetailsPanel(QScrollArea):
             self._fill_joints(hand, list(hand.get("findings", [])))
         else:
             i = min(index, len(motion["q_deg"]) - 1)
-            bands = (motion.get("joint_states") or [[0] * len(JOINT_NAMES)])[min(
-                i, len(motion.get("joint_states") or [0]) - 1)]
+            states = motion.get("joint_states") or []
+            bands = states[i] if i < len(states) else [0] * len(JOINT_NAMES)
             states = [{"code": "joint_limit", "severity": SEVERITIES[b],
                        "figures": {"joint": name}}
                       for name, b in zip(JOINT_NAMES, bands, strict=True) if b > 0]

@@ -8,6 +8,7 @@ the 3D view's own meshes so that exporting reads no CAD file again.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -66,10 +67,12 @@ class ExportController:
         if path:
             export(path)
 
+    @contextlib.contextmanager
     def _progress(self, title: str, label: str, maximum: int):
-        """A window-modal progress dialog that can cancel, and the ``progress(done, total,
-        message)`` callback that moves it, lets events through and raises ``_Cancelled``
-        once it is cancelled (a long export renders on the GUI thread)."""
+        """A window-modal progress dialog that can cancel, for the block's lifetime; yields
+        ``(dialog, progress)``, the callback ``progress(done, total, message)`` moving it,
+        letting events through and raising ``_Cancelled`` once it is cancelled (a long
+        export renders on the GUI thread)."""
         dialog = QProgressDialog(label, "Cancel", 0, maximum, self.messages.parent)
         dialog.setWindowTitle(title)
         dialog.setWindowModality(Qt.WindowModality.WindowModal)
@@ -82,7 +85,11 @@ class ExportController:
             if dialog.wasCanceled():
                 raise _Cancelled
 
-        return dialog, progress
+        try:
+            yield dialog, progress
+        finally:
+            dialog.close()
+            dialog.deleteLater()
 
     # -- CSV ----------------------------------------------------------------------------
     def export_csv_dialog(self) -> None:
@@ -118,25 +125,21 @@ class ExportController:
         layout, results = self.results.layout, self.results.results
         cells = [c for c in results.get("cells", []) if c["point"] in layout.point_ids
                  and c["manikin"] in layout.manikin_ids]
-        dialog, progress = self._progress("Export PDF", "Rendering the postures...",
-                                          len(cells) + 1)
-
         try:
-            images, overview = report_pictures(layout, results,
-                                               mesh_loader=self.viewport.meshes,
-                                               progress=progress)
-            dialog.setLabelText("Writing the report...")
-            dialog.setValue(len(cells) + 1)
-            pages = write_report_pdf(results, path, images=images, overview_png=overview)
+            with self._progress("Export PDF", "Rendering the postures...",
+                                len(cells) + 1) as (dialog, progress):
+                images, overview = report_pictures(layout, results,
+                                                   mesh_loader=self.viewport.meshes,
+                                                   progress=progress)
+                dialog.setLabelText("Writing the report...")
+                dialog.setValue(len(cells) + 1)
+                pages = write_report_pdf(results, path, images=images, overview_png=overview)
         except _Cancelled:
             self.messages.status("PDF export cancelled", 8000)
             return False
         except (OSError, ValueError, RuntimeError) as exc:
             self.messages.critical("Cannot export the PDF", f"{path} could not be written: {exc}")
             return False
-        finally:
-            dialog.close()
-            dialog.deleteLater()
         self.messages.status(f"wrote {pages} pages to {path}", 8000)
         return True
 
@@ -168,12 +171,12 @@ class ExportController:
         cell = self.results.cell(point_id, manikin_id) or {}
         hand = next((h for h in cell.get("hands", []) if h.get("motion")), None)
         steps = len(hand["motion"]["progress"]) if hand else 1
-        dialog, progress = self._progress("Export Video", "Rendering the motion...", steps)
-
         try:
-            frames = motion_frames(layout, results, point_id, manikin_id, size,
-                                   mesh_loader=self.viewport.meshes, progress=progress)
-            count = write_video(path, frames)
+            with self._progress("Export Video", "Rendering the motion...",
+                                steps) as (_, progress):
+                frames = motion_frames(layout, results, point_id, manikin_id, size,
+                                       mesh_loader=self.viewport.meshes, progress=progress)
+                count = write_video(path, frames)
         except _Cancelled:
             self.messages.status("video export cancelled", 8000)
             return False
@@ -184,9 +187,6 @@ class ExportController:
             self.messages.critical("Cannot export the video", f"{path} could not be written: "
                                                               f"{exc}")
             return False
-        finally:
-            dialog.close()
-            dialog.deleteLater()
         self.messages.status(f"wrote {count} frames to {path}", 8000)
         return True
 
