@@ -309,7 +309,7 @@ def build_bottle_cap(assets_dir: Path = ASSETS, layouts_dir: Path = LAYOUTS) -> 
         "unscrew_cap", "Unscrew the cap: right hand on the cap, left hand on the bottle",
         cap, "cylindrical", hand="both", part="cap",
         task=Task("turn", angle_deg=90.0, direction=(0.0, 0.0, 1.0)),
-        left=HandGrasp(body, "cylindrical")))
+        left=HandGrasp(body, "cylindrical", part="bottle")))
     for manikin in default_manikins("seated", TABLE_SEAT, 0.0):
         layout.add_manikin(manikin)
     return layout

@@ -1,5 +1,6 @@
 """The analysis of a layout: every point for every manikin, judged, and the results document."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -237,7 +238,7 @@ def _every_candidate(call):
         wrist = s2w[:3, :3] @ f.wrist + s2w[:3, 3]
         hand_rot = s2w[:3, :3] @ f.hand[:3, :3]
         clear[k] = not world.arm_clearance(s2w[:3, 3], elbow, wrist, hand_rot, volumes,
-                                           point.part).collides
+                                           point.held_parts(side)).collides
         at_limit[k] = any(x.severity == "problem"
                           for x in joint_limit_findings(cand.q_deg[k], arm, settings))
     return cand, clear, at_limit
@@ -281,3 +282,27 @@ def test_where_a_clear_posture_exists_the_analysis_reports_one(sample, monkeypat
         if (clear & ~at_limit & (cand.cost <= cheapest + cell_module._ROOMIER_COST)).any():
             assert not at_limit[k], label
     assert exhaustive >= len(calls) // 2  # most searches end on their own
+
+
+
+def test_a_two_handed_tasks_object_is_no_obstacle_for_either_hand():
+    """The paper's cap task (the sample): the right hand grips the 18.5 mm cap, the left the
+    bottle it is screwed on. A hand that holds the object rests against it (a palm as broad
+    as the hand spans the cap and the bottle's neck): neither part is an obstacle for either
+    palm. The same grip on the cap in one hand, the bottle no part of its grasp, hits it."""
+    layout = load_layout(SAMPLES / "bottle_cap.json")
+    geometry = load_layout_geometry(layout)
+    point = layout.point("unscrew_cap")
+    assert point.held_parts("right") == ("cap", "bottle")
+    assert point.held_parts("left") == ("bottle", "cap")
+
+    def palm_hits(result):
+        return {h.part for c in result.cells for hand in c.hands
+                for clear in (hand.clearance, hand.natural and hand.natural.clearance)
+                if clear is not None for h in clear.hits if h.segment == "hand"}
+
+    assert not palm_hits(analyze(layout, geometry))
+    one_handed = dataclasses.replace(point, hand="right", left=None, task=None)
+    assert one_handed.held_parts("right") == ("cap",)
+    layout.replace_point(one_handed)
+    assert palm_hits(analyze(layout, geometry)) == {"bottle"}

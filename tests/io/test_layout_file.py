@@ -75,7 +75,7 @@ def test_every_problem_is_reported_by_field_path(tmp_path, meshes):
         {"id": "b", "label": "B2", "grasp_mode": "cylindrical", "hand": "right",
          "primitive": cyl,
          "left": {"primitive": {"kind": "sphere", "centre_mm": [0, 0, 0], "radius_mm": 5},
-                  "grasp_mode": "spherical"}},
+                  "grasp_mode": "spherical", "part": "nowhere"}},
         {"id": "c", "label": "C", "grasp_mode": "cylindrical",
          "primitive": {**cyl, "radius_mm": "abc"}, "task": {"kind": "push", "angle_deg": 0}},
     ]
@@ -105,6 +105,7 @@ def test_every_problem_is_reported_by_field_path(tmp_path, meshes):
         "points[2].task.distance_mm: a turn has an angle, not a distance",
         "points[3].id: duplicate id 'b' (also points[2])",
         "points[3].left: a separate left-hand grasp needs hand 'both', got 'right'",
+        "points[3].left.part: no part with id 'nowhere'",
         "points[4].primitive.radius_mm: must be a number, got 'abc'",
         "points[4].task.angle_deg: only a turn has an angle, not a push",
         "points[4].task.angle_deg: must be non-zero",

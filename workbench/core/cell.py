@@ -115,7 +115,7 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
         clearance = world.arm_clearance(shoulder, to_world(s2w, sol.elbow),
                                         to_world(s2w, sol.wrist),
                                         s2w[:3, :3] @ _hand_rotation(arm, sol), volumes,
-                                        point.part)
+                                        point.held_parts(side))
         if clearance.collides:
             resolved = _resolve(point, manikin, side, arm, sol, target, world, volumes,
                                 settings, **({} if max_checks is None
@@ -350,8 +350,8 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
     if sol.freedom_theta is not None:  # the same frame with the fingers curled otherwise
         natural &= np.abs(cand.flex - sol.freedom_theta[FLEX]) < math.radians(1.0)
     order = np.flatnonzero(~natural)  # candidate_postures orders them by cost
-    search = _ClearSearch(cand, world, volumes, point.part, manikin.shoulder2world(side), arm,
-                          settings)
+    search = _ClearSearch(cand, world, volumes, point.held_parts(side),
+                          manikin.shoulder2world(side), arm, settings)
     search.run(order, max_checks // 2)
     while not search.done and search.queries < max_checks:
         unvisited = order[~search.visited[order]]

@@ -5,7 +5,8 @@ biceps, flexed forearm and wrist circumferences of ANSUR II, as cylinders of equ
 and the palm as a box (hand breadth by palm thickness by the wrist-to-knuckles length; the
 fingers wrap the control and are not checked). Product parts are fcl ``BVHModel`` meshes in
 the product frame.
-The grasped part is not an obstacle for the hand (the contact zone of the grasp).
+The grasped part is not an obstacle for the hand (the contact zone of the grasp); in a
+two-handed task, neither hand's part is (:meth:`InteractionPoint.held_parts`).
 
 fcl reports a distance of -1 for intersecting objects and its penetration depths between a
 primitive and a mesh surface are unreliable; the depth of a capsule's intrusion is therefore
@@ -25,7 +26,7 @@ import numpy as np
 from workbench.core.grasps import MIDDLE_MCP_HL, PALM_THICKNESS_HB
 from workbench.core.transforms import check_transform
 
-__all__ = ["ArmVolumes", "Clearance", "CollisionWorld", "SegmentHit"]
+__all__ = ["ArmVolumes", "Clearance", "CollisionWorld", "SegmentHit", "held_parts"]
 
 _AXIS_RADIUS = 1e-5
 _DIST_REQUEST = dict(enable_nearest_points=False, gjk_solver_type=fcl.GJKSolverType.GST_INDEP)
@@ -94,6 +95,14 @@ class Clearance:
                       "depth_mm": None if math.isnan(h.depth_m)
                       else round(h.depth_m * 1000.0, 1)} for h in self.hits],
         }
+
+
+def held_parts(grasped) -> tuple[str, ...]:
+    """The parts a hand holds, its contact zone: ``None``, one part id or several (a
+    two-handed task's object: the cap and the bottle it is screwed on)."""
+    if grasped is None:
+        return ()
+    return (grasped,) if isinstance(grasped, str) else tuple(grasped)
 
 
 def _capsule(p0, p1, radius) -> fcl.CollisionObject:
@@ -333,7 +342,7 @@ class CollisionWorld:
                 best[:] = [d, pid, name]
 
     def arm_collides(self, shoulder, elbow, wrist, hand_rotation, volumes: ArmVolumes,
-                     grasped_part: str | None = None) -> bool:
+                     grasped_part: str | tuple[str, ...] | None = None) -> bool:
         """Whether any arm volume intersects a part (collision queries only: the fast test
         for searching many candidate postures)."""
         shoulder, elbow, wrist = (np.asarray(p, dtype=float) for p in (shoulder, elbow, wrist))
@@ -352,7 +361,7 @@ class CollisionWorld:
         volumes_.append((centre - half, centre + half,
                          lambda: fcl.CollisionObject(fcl.Box(*size),
                                                      fcl.Transform(hand_rotation, centre)),
-                         () if grasped_part is None else (grasped_part,)))
+                         held_parts(grasped_part)))
         for lo, hi, make, exclude in volumes_:
             obj = None
             for pid, _ in self._near_parts(lo, hi, 0.0):
@@ -364,7 +373,7 @@ class CollisionWorld:
         return False
 
     def hand_collides(self, wrist, hand_rotation, volumes: ArmVolumes,
-                      grasped_part: str | None = None) -> bool:
+                      grasped_part: str | tuple[str, ...] | None = None) -> bool:
         """Whether the palm alone intersects a part: fixed by the grasp, it tells a search
         along the elbow swivel (which moves only the arm) not to start."""
         wrist = np.asarray(wrist, dtype=float)
@@ -372,9 +381,10 @@ class CollisionWorld:
         centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
         size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
         half = np.abs(hand_rotation) @ (0.5 * np.asarray(size))
+        held = held_parts(grasped_part)
         obj = None
         for pid, _ in self._near_parts(centre - half, centre + half, 0.0):
-            if pid == grasped_part:
+            if pid in held:
                 continue
             obj = obj or fcl.CollisionObject(fcl.Box(*size),
                                              fcl.Transform(hand_rotation, centre))
@@ -383,7 +393,8 @@ class CollisionWorld:
         return False
 
     def arm_clearance(self, shoulder, elbow, wrist, hand_rotation, volumes: ArmVolumes,
-                      grasped_part: str | None = None, far_m: float = 0.1) -> Clearance:
+                      grasped_part: str | tuple[str, ...] | None = None,
+                      far_m: float = 0.1) -> Clearance:
         """Clearance of one arm posture, all positions in the product frame (metres).
 
         ``hand_rotation`` is the hand frame's rotation (x radial, y dorsal or palmar, z
@@ -396,7 +407,7 @@ class CollisionWorld:
         # The operated control's own surfaces: an arm through them is a collision, an arm
         # near them is what operating it means (a forearm along the lever it holds, the
         # wrist at the console a button is on), not a clearance warning.
-        contact = () if grasped_part is None else (grasped_part,)
+        contact = held_parts(grasped_part)
         self._capsule_clearance("upper arm", shoulder, elbow, volumes.upper_arm_radius, (),
                                 best, hits, contact)
         self._capsule_clearance("forearm", elbow, wrist, volumes.forearm_radius, (), best, hits,
@@ -404,6 +415,5 @@ class CollisionWorld:
         hand_rotation = np.asarray(hand_rotation, dtype=float)
         centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
         size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
-        exclude = () if grasped_part is None else (grasped_part,)
-        self._box_clearance("hand", centre, hand_rotation, size, exclude, best, hits)
+        self._box_clearance("hand", centre, hand_rotation, size, contact, best, hits)
         return Clearance(best[0], best[1], best[2], tuple(hits))

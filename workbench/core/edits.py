@@ -181,7 +181,8 @@ def remove_part_changes(layout: Layout, part_id: str) -> list[Change]:
     if part_id not in ids:
         raise KeyError(f"the layout has no part {part_id!r}")
     points = layout.points
-    on_it = [(i, p) for i, p in enumerate(points) if p.part == part_id]
+    on_it = [(i, p) for i, p in enumerate(points)
+             if part_id in (p.part, p.left and p.left.part)]
     changes = [Change("point", p, None, i) for i, p in reversed(on_it)]
     i = ids.index(part_id)
     changes.append(Change("part", parts[i], None, i))

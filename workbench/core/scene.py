@@ -94,8 +94,8 @@ def moved_point(point: InteractionPoint, translation_m) -> InteractionPoint:
     if not isinstance(point, InteractionPoint):
         raise ValueError(f"point: must be an InteractionPoint, got {type(point).__name__}")
     t = _translation(translation_m)
-    left = None if point.left is None else HandGrasp(point.left.primitive.transformed(t),
-                                                     point.left.grasp_mode)
+    left = None if point.left is None else dataclasses.replace(
+        point.left, primitive=point.left.primitive.transformed(t))
     return dataclasses.replace(point, primitive=point.primitive.transformed(t), left=left)
 
 
@@ -237,6 +237,9 @@ class Layout:
         for i, point in enumerate(self._points):
             if point.part is not None and point.part not in part_ids:
                 raise ValueError(f"points[{i}].part: no part with id {point.part!r}")
+            if point.left is not None and point.left.part not in (None, *part_ids):
+                raise ValueError(f"points[{i}].left.part: no part with id "
+                                 f"{point.left.part!r}")
         self.events = LayoutEvents()
         self.warnings: tuple[str, ...] = ()
 
@@ -318,6 +321,9 @@ class Layout:
     def _check_part_ref(self, point: InteractionPoint) -> None:
         if point.part is not None and point.part not in self.part_ids:
             raise ValueError(f"part: no part with id {point.part!r} (point {point.id!r})")
+        if point.left is not None and point.left.part not in (None, *self.part_ids):
+            raise ValueError(f"left.part: no part with id {point.left.part!r} "
+                             f"(point {point.id!r})")
 
     # -- parts ------------------------------------------------------------------------------
     def part(self, part_id: str) -> Part:
@@ -348,7 +354,7 @@ class Layout:
             nothing, so they must be removed or moved to another part first.
         """
         i = self._find(self._parts, part_id, "part")
-        users = [p.id for p in self._points if p.part == part_id]
+        users = [p.id for p in self._points if part_id in (p.part, p.left and p.left.part)]
         if users:
             raise ValueError(
                 f"part {part_id!r} carries point(s) {', '.join(users)}; remove them or "

@@ -344,15 +344,20 @@ class Task(_ValueItem):
 class HandGrasp(_ValueItem):
     """One hand's own grasp: a primitive and the grasp mode held on it.
 
-    Used for the left hand of a two-handed :class:`InteractionPoint`.
+    Used for the left hand of a two-handed :class:`InteractionPoint`. ``part``: the part
+    this hand holds (the bottle, where the right hand turns the cap), which is then not an
+    obstacle for it; ``None``: the point's own part.
     """
 
     primitive: Primitive
     grasp_mode: str
+    part: str | None = None
 
     def __post_init__(self) -> None:
         _check_primitive(self.primitive)
         _check_grasp(self.grasp_mode, self.primitive)
+        if self.part is not None:
+            _check_id(self.part, "part")
 
 
 @dataclass(frozen=True, eq=False)
@@ -424,7 +429,20 @@ class InteractionPoint(_ValueItem):
             raise ValueError(f"side: point {self.id!r} is for the {self.hand} hand only")
         if side == "left" and self.left is not None:
             return self.left
-        return HandGrasp(self.primitive, self.grasp_mode)
+        return HandGrasp(self.primitive, self.grasp_mode, self.part)
+
+    def held_parts(self, side: str) -> tuple[str, ...]:
+        """The parts the ``side`` hand touches as it operates the control: its contact zone,
+        which is no obstacle for it. Its own grasp's part (the left hand's own in a
+        two-handed task that names one, else the point's); in a two-handed task, the other
+        hand's too: the hands hold one object (the cap is screwed on the bottle the other
+        hand holds, and a hand on a short cap rests against the bottle's neck)."""
+        own = self.grasp(side).part or self.part
+        if self.hand == "both":
+            parts = (own, self.part, self.left.part if self.left is not None else None)
+        else:
+            parts = (own,)
+        return tuple(dict.fromkeys(p for p in parts if p is not None))
 
 
 def _rot_z(angle_rad: float) -> np.ndarray:

@@ -286,9 +286,11 @@ class _Reader:
             if isinstance(hand, str) and hand in HANDS and hand != "both":
                 self.report.add((*path, "left"), f"a separate left-hand grasp needs hand "
                                                  f"'both', got {hand!r}")
-        part = d.get("part")
-        if isinstance(part, str) and part not in part_ids:
-            self.report.add((*path, "part"), f"no part with id {_show(part)}")
+        for where, part in ((path, d.get("part")),
+                            ((*path, "left"), left.get("part") if isinstance(left, dict)
+                             else None)):
+            if isinstance(part, str) and part not in part_ids:
+                self.report.add((*where, "part"), f"no part with id {_show(part)}")
         task = d.get("task")
         if isinstance(task, dict):
             tpath = (*path, "task")
@@ -321,7 +323,7 @@ class _Reader:
                 ok = False
             else:
                 try:
-                    left = HandGrasp(left_prim, d["left"]["grasp_mode"])
+                    left = HandGrasp(left_prim, d["left"]["grasp_mode"], d["left"].get("part"))
                 except ValueError as exc:  # pragma: no cover - prechecked
                     self.report.model_error((*path, "left"), exc)
                     ok = False

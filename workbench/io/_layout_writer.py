@@ -93,7 +93,8 @@ def _point_to_file(p: InteractionPoint) -> dict[str, Any]:
         out["task"] = _task_to_file(p.task)
     if p.left is not None:
         out["left"] = {"primitive": _primitive_to_file(p.left.primitive),
-                       "grasp_mode": p.left.grasp_mode}
+                       "grasp_mode": p.left.grasp_mode,
+                       **({} if p.left.part is None else {"part": p.left.part})}
     return out
 
 

@@ -341,6 +341,12 @@ _DEFS: dict[str, Any] = {
         "properties": {
             "primitive": _ref("primitive"),
             "grasp_mode": {"enum": list(GRASP_MODES)},
+            "part": {
+                "type": ["string", "null"],
+                "minLength": 1,
+                "description": "id of the part this hand holds (not an obstacle for it); "
+                               "default: the point's part",
+            },
         },
         "required": ["primitive", "grasp_mode"],
         "additionalProperties": False,
