@@ -56,6 +56,40 @@ MEASURED_COLUMNS = {
 }
 # Columns read only to derive other quantities.
 AUXILIARY_COLUMNS = ("cervicaleheight", "suprasternaleheight", "neckcircumferencebase")
+# The whole body's dimensions (``workbench.core.body``): body dimension (mm) -> ANSUR II
+# column, each measured directly (NATICK/TR-15/007 defines each measurement).
+BODY_COLUMNS = {
+    "chest_depth_mm": "chestdepth",
+    "chest_breadth_mm": "chestbreadth",
+    "waist_depth_mm": "waistdepth",
+    "waist_breadth_mm": "waistbreadth",
+    "tenth_rib_height_mm": "tenthribheight",
+    "abdominal_depth_sitting_mm": "abdominalextensiondepthsitting",
+    "hip_breadth_mm": "hipbreadth",
+    "hip_breadth_sitting_mm": "hipbreadthsitting",
+    "buttock_depth_mm": "buttockdepth",
+    "buttock_knee_length_mm": "buttockkneelength",
+    "buttock_popliteal_length_mm": "buttockpopliteallength",
+    "knee_height_sitting_mm": "kneeheightsitting",
+    "popliteal_height_mm": "poplitealheight",
+    "thigh_clearance_mm": "thighclearance",
+    "thigh_circumference_mm": "thighcircumference",
+    "lower_thigh_circumference_mm": "lowerthighcircumference",
+    "calf_circumference_mm": "calfcircumference",
+    "ankle_circumference_mm": "anklecircumference",
+    "foot_length_mm": "footlength",
+    "foot_breadth_mm": "footbreadthhorizontal",
+    "lateral_malleolus_height_mm": "lateralmalleolusheight",
+    "knee_joint_height_mm": "lateralfemoralepicondyleheight",
+    "hip_joint_height_mm": "trochanterionheight",
+    "crotch_height_mm": "crotchheight",
+    "iliac_crest_height_mm": "iliocristaleheight",
+    "cervicale_height_mm": "cervicaleheight",
+    "neck_circumference_mm": "neckcircumference",
+    "head_breadth_mm": "headbreadth",
+    "head_length_mm": "headlength",
+    "tragion_top_of_head_mm": "tragiontopofhead",
+}
 
 # Reed, Manary & Schneider (1999), SAE 1999-01-0959, as transcribed in kineticstoolkit's
 # anthropometrics.infer_joint_centers and HuMoD's JointCenterEstimation.m: the glenohumeral
@@ -97,7 +131,8 @@ def read_ansur(path: Path) -> dict[str, np.ndarray]:
         If a needed column is missing or a value is not a finite number: the table must not
         be built silently from a damaged file.
     """
-    wanted = (*MEASURED_COLUMNS.values(), *AUXILIARY_COLUMNS)
+    wanted = tuple(dict.fromkeys((*MEASURED_COLUMNS.values(), *AUXILIARY_COLUMNS,
+                                  *BODY_COLUMNS.values())))
     with path.open(newline="", encoding=CSV_ENCODING) as stream:
         reader = csv.DictReader(stream)
         missing = [name for name in wanted if name not in (reader.fieldnames or [])]
@@ -150,6 +185,25 @@ def dimensions_mm(columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return dims
 
 
+def body_dimensions_mm(columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Return the whole body's dimensions (mm) per subject (``BODY_COLUMNS``)."""
+    return {field: columns[column] for field, column in BODY_COLUMNS.items()}
+
+
+def _percentiles_and_ratios(dims: dict[str, np.ndarray], stature: np.ndarray) -> tuple:
+    """The 5th/50th/95th percentiles of each dimension and its mean ratio to stature."""
+    percentiles = {
+        str(p): {field: round(float(np.percentile(v, p)), 3) for field, v in dims.items()}
+        for p in PERCENTILES
+    }
+    ratios = {
+        field.removesuffix("_mm"): round(float(np.mean(v / stature)), 6)
+        for field, v in dims.items()
+        if field != "stature_mm"
+    }
+    return percentiles, ratios
+
+
 def _summary(values: np.ndarray) -> dict[str, float]:
     return {
         "mean": round(float(np.mean(values)), 3),
@@ -167,6 +221,8 @@ def derive(assets_dir: Path = ASSETS_DIR) -> dict:
     ratios: dict[str, dict[str, float]] = {}
     below_ratio: dict[str, float] = {}
     below_summary: dict[str, dict[str, float]] = {}
+    body_percentiles: dict[str, dict[str, dict[str, float]]] = {}
+    body_ratios: dict[str, dict[str, float]] = {}
     sources = {}
     counts = {}
     for sex, filename in CSV_FILES.items():
@@ -176,15 +232,9 @@ def derive(assets_dir: Path = ASSETS_DIR) -> dict:
         stature = dims["stature_mm"]
         counts[sex] = int(stature.size)
         sources[sex] = {"file": f"assets/anthropometry/{filename}", "sha256": sha256_of(path)}
-        percentiles[sex] = {
-            str(p): {field: round(float(np.percentile(v, p)), 3) for field, v in dims.items()}
-            for p in PERCENTILES
-        }
-        ratios[sex] = {
-            field.removesuffix("_mm"): round(float(np.mean(v / stature)), 6)
-            for field, v in dims.items()
-            if field != "stature_mm"
-        }
+        percentiles[sex], ratios[sex] = _percentiles_and_ratios(dims, stature)
+        body_percentiles[sex], body_ratios[sex] = _percentiles_and_ratios(
+            body_dimensions_mm(columns), stature)
         below = shoulder_joint_below_acromion_mm(columns)
         below_ratio[sex] = round(float(np.mean(below / stature)), 6)
         below_summary[sex] = _summary(below)
@@ -213,6 +263,13 @@ def derive(assets_dir: Path = ASSETS_DIR) -> dict:
             ),
             "medial_of_acromion_ratio_to_biacromial": GH_MEDIAL_FRACTION_OF_BIACROMIAL,
             "medial_of_acromion_method": "UNVERIFIED engineering estimate (docs/sources.md)",
+        },
+        "body": {
+            "about": "the whole body's dimensions (workbench.core.body), measured columns",
+            "columns": {field.removesuffix("_mm"): column
+                        for field, column in BODY_COLUMNS.items()},
+            "percentiles": body_percentiles,
+            "ratios_to_stature": body_ratios,
         },
     }
 

@@ -172,9 +172,11 @@ def test_results_document(plain):
 
 
 def test_progress_is_reported():
+    """First where the manikins are (before any posture), then one cell at a time."""
     calls = []
-    analyze(layout_of("knob"), progress=lambda d, t, m: calls.append((d, t)))
-    assert calls[-1] == (3, 3) and [d for d, _ in calls] == [1, 2, 3]
+    analyze(layout_of("knob"), progress=lambda d, t, m: calls.append((d, t, m)))
+    assert [(d, t) for d, t, _ in calls] == [(0, 3), (1, 3), (2, 3), (3, 3)]
+    assert calls[0][2] == "checking where the manikins are"
 
 
 def test_either_hand_prefers_the_one_that_reaches_then_the_nearer():
@@ -306,3 +308,31 @@ def test_a_two_handed_tasks_object_is_no_obstacle_for_either_hand():
     assert one_handed.held_parts("right") == ("cap",)
     layout.replace_point(one_handed)
     assert palm_hits(analyze(layout, geometry)) == {"bottle"}
+
+
+def test_a_manikin_standing_in_the_product_flags_every_cell_of_hers():
+    """The issue's case: the 5F so close to a ledge that it is in her chest. Each of her
+    cells is a problem that says so, with the part's name; the others' cells do not carry
+    it; the results document holds every manikin's placement."""
+    from workbench.core.anthropometry import preset
+    from workbench.core.body import body_segments
+    from workbench.core.scene import ManikinPlacement
+
+    small = ManikinPlacement("5F", preset("5F"), position=(0.0, 0.0, 0.0))
+    chest = next(s for s in body_segments(small.anthropometry) if s.name == "chest")
+    front = float(chest.centre[1] + chest.extent[1])
+    ledge = box((0.8, 0.2, 0.03), (0.0, front - 0.03 + 0.1, float(chest.centre[2])))
+    manikins = [small, ManikinPlacement("95M", preset("95M"), position=(0.0, -0.6, 0.0))]
+    layout = Layout(name="ledge", parts=[*BASE_PARTS, Part("ledge", "Writing ledge", MESH)],
+                    points=[POINTS["knob"], POINTS["bar"]], manikins=manikins)
+    result = analyze(layout, {"ledge": ledge})
+    for point in ("knob", "bar"):
+        cell = result.cell(point, "5F")
+        assert cell.status == "problem"
+        assert cell.reason.startswith("the chest is 30 mm inside Writing ledge")
+        assert not any(f.code == "body" and f.severity != "ok"
+                       for f in result.cell(point, "95M").findings)
+    doc = json.loads(json.dumps(result.to_dict()))
+    assert doc["placements"]["5F"]["status"] == "problem"
+    assert doc["placements"]["95M"]["status"] == "ok"
+    assert doc["cells"][0]["placement"][0]["code"] == "body"

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from workbench.core.analysis import analyze, merge_results
@@ -104,3 +105,26 @@ def test_merge_refuses_other_settings_and_other_documents(panel):
         merge_results(full, new, layout)
     with pytest.raises(ValueError, match="new"):
         merge_results(full, {"format": "something else"}, layout)
+
+
+def test_merge_carries_each_manikins_placement_to_the_cells_it_kept(panel):
+    """The ledge pushed 160 mm towards the people, into the bodies: re-analysing one point
+    judges every manikin's placement again, and the cells kept from the earlier results
+    carry it as a full re-analysis does (same placement findings; where the arm's result is
+    unchanged, the same status and reason)."""
+    layout, geometry, full = panel
+    world = CollisionWorld(geometry)
+    move = np.eye(4)
+    move[1, 3] = -0.16
+    world.move_part("ledge", move)
+    new = analyze(layout, world=world, points=["knob_speed"]).to_dict()
+    merged = merge_results(full, new, layout)
+    ref = analyze(layout, world=world).to_dict()
+    assert any(p["status"] == "problem" for p in ref["placements"].values())
+    assert merged["placements"] == ref["placements"]
+    for got, want in zip(merged["cells"], ref["cells"], strict=True):
+        assert got["placement"] == want["placement"]
+        if got["hands"] == want["hands"]:
+            assert (got["status"], got["reason"]) == (want["status"], want["reason"])
+    assert merged["summary"]["problem"] >= sum(
+        1 for c in merged["cells"] if ref["placements"][c["manikin"]]["status"] == "problem")

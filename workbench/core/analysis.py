@@ -23,6 +23,7 @@ from workbench.core.arm import Arm
 from workbench.core.cell import candidates, cell_result, hand_sides, judge, posture_key
 from workbench.core.checks import DEFAULT_SETTINGS, SEVERITIES, Settings
 from workbench.core.collision import ArmVolumes, CollisionWorld
+from workbench.core.placement import check_placements
 from workbench.core.posture import solve_many
 from workbench.core.results import (
     RESULTS_FORMAT,
@@ -30,6 +31,7 @@ from workbench.core.results import (
     AnalysisResult,
     manikin_dict,
     point_dict,
+    with_placement,
 )
 from workbench.core.scene import InteractionPoint, Layout, ManikinPlacement, default_manikins
 
@@ -91,6 +93,12 @@ def analyze(layout: Layout, geometry: dict | None = None,
     if world is None:
         world = CollisionWorld(geometry) if geometry else None
     t_world = time.perf_counter() - t0
+    # Where each manikin is, judged before any posture: a body inside the product makes
+    # each of her postures moot, and every cell of hers says so.
+    if progress is not None:
+        progress(0, len(points) * len(manikins), "checking where the manikins are")
+    placements = check_placements(manikins, world, settings,
+                                  {part.id: part.name for part in layout.parts})
     # Group the solves by arm (manikin, side, grasp mode and size): one solve_many each.
     jobs: dict[tuple, list] = {}
     arms: dict[tuple, Arm] = {}
@@ -141,7 +149,8 @@ def analyze(layout: Layout, geometry: dict | None = None,
                 arm, sol, target = solved[(mi, pi, side)]
                 hands.append(judge(p, m, side, arm, sol, target, world, volumes[mi],
                                     settings))
-            cells.append(cell_result(p, m, hands, unsolved, mi, pi))
+            cells.append(cell_result(p, m, hands, unsolved, mi, pi,
+                                     placements[m.id].cell_findings))
             done += 1
             if progress is not None:
                 progress(done, total, f"{p.label} / {m.id}")
@@ -151,7 +160,7 @@ def analyze(layout: Layout, geometry: dict | None = None,
         created=datetime.now(UTC).replace(microsecond=0).isoformat(),
         settings=settings, manikins=manikins, points=points, cells=tuple(cells),
         timings_s={"collision_world": round(t_world, 4), "solve": round(t_solve, 4),
-                   "total": round(t_total, 4)})
+                   "total": round(t_total, 4)}, placements=placements)
 
 
 # ---------------------------------------------------------------------------------------
@@ -234,6 +243,11 @@ def merge_results(old: dict, new: dict, layout: Layout,
                 absent.append(f"{p.id}/{m.id}")
                 continue
             cells.append(cell)
+    # Each manikin's placement as the later run judged it (every run judges every manikin):
+    # a cell kept from ``old`` carries her body's finding as it is now.
+    placements = new.get("placements") or {}
+    cells = [with_placement(c, placements[c["manikin"]]) if c["manikin"] in placements
+             else c for c in cells]
     if absent and missing == "error":
         raise ValueError(f"cells: no current cell for {', '.join(absent)} (re-analyse those "
                          "points, or pass missing='drop')")

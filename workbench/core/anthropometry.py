@@ -32,6 +32,7 @@ __all__ = [
     "SEXES",
     "STATURE_RANGE_M",
     "Anthropometry",
+    "body_table",
     "custom",
     "preset",
     "shoulder_centres_m",
@@ -285,6 +286,12 @@ _PRESETS = _build_presets()
 PRESET_NAMES: tuple[str, ...] = ("5F", "50F", "95F", "5M", "50M", "95M")
 if not set(PRESET_NAMES) <= set(_PRESETS):
     raise RuntimeError(f"workbench/data/anthropometry.json lacks presets of {PRESET_NAMES}")
+
+
+def body_table() -> dict[str, Any]:
+    """The whole body's ANSUR II table (``anthropometry.json``'s ``body``: percentiles and
+    ratios to stature, in mm), read by :mod:`workbench.core.body`."""
+    return _TABLE["body"]
 
 
 def preset(name: str) -> Anthropometry:

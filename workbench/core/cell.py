@@ -477,19 +477,21 @@ def solve_one(arm: Arm, targets: list[Target], settings: Settings) -> tuple:
 
 
 def cell_result(p: InteractionPoint, m: ManikinPlacement, hands: list[HandResult], unsolved,
-                mi, pi):
+                mi, pi, placement=()):
     """The cell of point ``p`` for manikin ``m`` from its judged hands (``unsolved``: why a
-    hand was not evaluated, by ``(mi, pi, side)``): for "either" the better hand and why."""
+    hand was not evaluated, by ``(mi, pi, side)``): for "either" the better hand and why.
+    ``placement``: the manikin's findings every cell of hers carries (her body)."""
     if not hands:
         reason = "; ".join(v for (a, b, _), v in unsolved.items() if a == mi and b == pi)
         stub = UnsolvedHand(reason)
-        return CellResult(p.id, m.id, (stub,), (), p.hand, f"not evaluated: {reason}")
+        return CellResult(p.id, m.id, (stub,), (), p.hand, f"not evaluated: {reason}",
+                          placement)
     if p.hand == "either" and len(hands) == 2:
         best, why = _better(hands[0], hands[1])
         other = hands[1] if best is hands[0] else hands[0]
-        return CellResult(p.id, m.id, (best,), (other,), best.hand, why)
+        return CellResult(p.id, m.id, (best,), (other,), best.hand, why, placement)
     if p.hand == "both":
         return CellResult(p.id, m.id, tuple(hands), (), "both",
-                          "both hands, each on its own grasp")
+                          "both hands, each on its own grasp", placement)
     return CellResult(p.id, m.id, tuple(hands), (), hands[0].hand, f"the point names the "
-                      f"{hands[0].hand} hand")
+                      f"{hands[0].hand} hand", placement)

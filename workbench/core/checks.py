@@ -107,6 +107,20 @@ class Settings:
     #: A clearance below this (and above zero) between an arm segment and a part: warning.
     clearance_warning_mm: float = _setting(
         10.0, "an arm segment closer than this to a part is a warning")
+    #: The body (torso, thighs, knees...: workbench.core.body) against the product: nearer
+    #: than this is a warning; inside a part by up to the tolerance, a warning too (soft
+    #: tissue and clothing give, and the body's shapes are sized to a few millimetres),
+    #: deeper a problem. ENGINEERING ESTIMATES (docs/sources.md, Analysis thresholds).
+    body_clearance_warning_mm: float = _setting(
+        10.0, "a body segment (chest, thigh, knee...) closer than this to a part is a warning")
+    body_contact_tolerance_mm: float = _setting(
+        10.0, "a body segment inside a part by up to this is a warning (it touches: soft "
+              "tissue and clothing give), deeper a problem")
+    #: What shoes add to ANSUR's barefoot popliteal height, for whether a seated person's
+    #: feet reach the floor (docs/sources.md, Analysis thresholds).
+    shoe_allowance_mm: float = _setting(
+        25.0, "shoes add this to the barefoot popliteal height: a seat higher than that "
+              "above the floor leaves the feet short of it (a footrest is needed)")
     #: RULA arm-and-wrist scores from which a warning, and a problem, are raised (see
     #: docs/sources.md, Analysis: RULA's action levels are for the grand score).
     rula_warning_score: int = _setting(

@@ -66,6 +66,7 @@ class SegmentHit:
     segment: str
     part: str
     depth_m: float  # how far the segment's volume intrudes into the part (approximate)
+    through: bool = False  # the part reaches the segment's axis or core: at least depth_m
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,8 @@ class Clearance:
             # An unknown depth (the palm box: fcl gives none) is null, not NaN: valid JSON.
             "hits": [{"segment": h.segment, "part": h.part,
                       "depth_mm": None if math.isnan(h.depth_m)
-                      else round(h.depth_m * 1000.0, 1)} for h in self.hits],
+                      else round(h.depth_m * 1000.0, 1),
+                      **({"at_least": True} if h.through else {})} for h in self.hits],
         }
 
 
@@ -290,7 +292,7 @@ class CollisionWorld:
                 if self._collide(_capsule(p0, p1, radius), pid):
                     axis_d = self._distance(_capsule(p0, p1, _AXIS_RADIUS), pid)
                     depth = radius - axis_d if axis_d >= 0 else radius
-                    hits.append(SegmentHit(name, pid, depth))
+                    hits.append(SegmentHit(name, pid, depth, through=axis_d < 0))
                     if -depth < best[0]:
                         best[:] = [-depth, pid, name]
                 continue
@@ -311,7 +313,7 @@ class CollisionWorld:
             if d < 0:  # intersecting: measure the intrusion from the axis
                 axis_d = self._distance(_capsule(p0, p1, _AXIS_RADIUS), pid)
                 depth = radius - axis_d if axis_d >= 0 else radius
-                hits.append(SegmentHit(name, pid, depth))
+                hits.append(SegmentHit(name, pid, depth, through=axis_d < 0))
                 d = -depth
             if d < best[0]:
                 best[:] = [d, pid, name]
@@ -417,3 +419,35 @@ class CollisionWorld:
         size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
         self._box_clearance("hand", centre, hand_rotation, size, contact, best, hits)
         return Clearance(best[0], best[1], best[2], tuple(hits))
+
+    def body_clearance(self, segments, far_m: float = 0.1) -> Clearance:
+        """Clearance of a body (:class:`workbench.core.body.BodySegment` swept spheres in the
+        product frame) to the product: every segment's intrusion into every part, and the
+        least clearance.
+
+        A swept sphere's distance is its core box's distance less its radius, exact; so is
+        an intrusion's depth while the core stays outside the part. A part that reaches the
+        core is at least the radius deep: reported as the radius. Clearances beyond
+        ``far_m`` are not measured (as :meth:`arm_clearance`).
+        """
+        best = [far_m, None, None]
+        hits: list[SegmentHit] = []
+        for seg in segments:
+            extent = seg.extent
+            core = None
+            for pid, gap in self._near_parts(seg.centre - extent, seg.centre + extent,
+                                             max(best[0], 0.0)):
+                if gap > max(best[0], 0.0):
+                    break
+                if core is None:
+                    size = np.maximum(2.0 * np.asarray(seg.half_core), 2.0 * _AXIS_RADIUS)
+                    core = fcl.CollisionObject(fcl.Box(*size),
+                                               fcl.Transform(seg.rotation, seg.centre))
+                d_core = self._distance(core, pid)
+                d = -seg.radius if d_core < 0 else d_core - seg.radius
+                if d < 0:
+                    hits.append(SegmentHit(seg.name, pid, -d, through=d_core < 0))
+                if d < best[0]:
+                    best[:] = [d, pid, seg.name]
+        return Clearance(best[0], best[1], best[2], tuple(hits))
+

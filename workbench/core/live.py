@@ -26,9 +26,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.core.body import floor_height
 from workbench.core.cell import candidates, cell_result, hand_sides, judge, solve_one
 from workbench.core.checks import DEFAULT_SETTINGS, Settings
 from workbench.core.collision import ArmVolumes, CollisionWorld
+from workbench.core.placement import check_placement
 from workbench.core.scene import (
     InteractionPoint,
     Layout,
@@ -118,6 +120,9 @@ class LiveCell:
         self._t0 = self._world.part_transform(pid) if self._moves_part else None
         self._arms: dict = {}
         self._volumes = ArmVolumes.from_anthropometry(self._manikin.anthropometry)
+        self._floor_z = floor_height(manikins)
+        self._names = {p.id: p.name for p in self._layout.parts}
+        self._placement = self._judge_placement()
         self._translation = np.zeros(3)
         self._point = self._point0
         self._part: Part | None = None  # made on demand (the drag does not need it)
@@ -150,7 +155,13 @@ class LiveCell:
             move = np.eye(4)
             move[:3, 3] = self._translation
             self._world.move_part(self._point0.part, move @ self._t0)
+            self._placement = self._judge_placement()  # the part may come to her body
         return self._evaluate(point)
+
+    def _judge_placement(self):
+        """The manikin's body against the product as it is (a millisecond or two)."""
+        return check_placement(self._manikin, self._world, self._settings, self._floor_z,
+                               self._names).cell_findings
 
     def _evaluate(self, point: InteractionPoint) -> dict:
         m, mi, settings = self._manikin, self._mi, self._settings
@@ -165,7 +176,7 @@ class LiveCell:
             hands.append(judge(point, m, side, arm, sol, target, self._world, self._volumes,
                                 settings, max_checks=self._max_checks,
                                 follow_task=self._follow_tasks))
-        return cell_result(point, m, hands, unsolved, mi, 0).to_dict()
+        return cell_result(point, m, hands, unsolved, mi, 0, self._placement).to_dict()
 
     # -- what the drag has moved ------------------------------------------------------------
     @property

@@ -37,6 +37,7 @@ __all__ = [
     "Natural",
     "Resolved",
     "UnsolvedHand",
+    "cell_verdict",
     "cells_near",
     "manikin_dict",
     "motion_captions",
@@ -46,6 +47,7 @@ __all__ = [
     "point_dict",
     "step_hands",
     "to_mm",
+    "with_placement",
 ]
 
 RESULTS_FORMAT = "ergonomics-workbench-results"
@@ -159,10 +161,13 @@ class CellResult:
     alternatives: tuple[HandResult, ...]  # for "either": the hand not chosen
     chosen_hand: str
     choice_reason: str
+    #: The manikin's placement findings every cell of hers carries (her body against the
+    #: product: ``PlacementCheck.cell_findings``).
+    placement: tuple[Finding, ...] = ()
 
     @property
     def findings(self) -> tuple[Finding, ...]:
-        return tuple(f for h in self.hands for f in h.findings)
+        return (*self.placement, *(f for h in self.hands for f in h.findings))
 
     @property
     def status(self) -> str:
@@ -170,14 +175,7 @@ class CellResult:
 
     @property
     def reason(self) -> str:
-        level = SEVERITIES.index(self.status)
-        if level == 0:
-            return "ok"
-        worst_findings = [f for f in self.findings if SEVERITIES.index(f.severity) == level]
-        prefix = len(self.hands) > 1
-        return "; ".join(
-            dict.fromkeys((f"{h.hand} hand: " if prefix else "") + f.reason
-                          for h in self.hands for f in h.findings if f in worst_findings))
+        return cell_verdict([(h.hand, h.findings) for h in self.hands], self.placement)[1]
 
     def hand(self, side: str) -> HandResult:
         for h in (*self.hands, *self.alternatives):
@@ -189,8 +187,38 @@ class CellResult:
         return {"point": self.point, "manikin": self.manikin, "status": self.status,
                 "reason": self.reason, "chosen_hand": self.chosen_hand,
                 "choice_reason": self.choice_reason,
+                "placement": [f.to_dict() for f in self.placement],
                 "hands": [h.to_dict() for h in self.hands],
                 "alternatives": [h.to_dict() for h in self.alternatives]}
+
+
+def with_placement(cell: dict, placement: dict) -> dict:
+    """A results cell (``CellResult.to_dict``) carrying its manikin's placement findings as
+    ``placement`` (``PlacementCheck.to_dict``) has them, its status and reason made anew."""
+    def findings(items):
+        return [Finding(f["code"], f["severity"], f["reason"], f.get("figures", {}))
+                for f in items]
+
+    carried = [f for f in placement.get("findings", ()) if f.get("code") == "body"]
+    status, reason = cell_verdict([(h.get("hand", "none"), findings(h.get("findings", ())))
+                                   for h in cell.get("hands", ())], findings(carried))
+    return {**cell, "status": status, "reason": reason, "placement": carried}
+
+
+def cell_verdict(hands, placement=()) -> tuple[str, str]:
+    """A cell's status and its reason for people, from its hands' findings (``(side,
+    findings)`` pairs) and its manikin's placement findings: the worst severity, and every
+    finding at it (the placement's first, then each hand's, named when there are two)."""
+    everything = [*placement, *(f for _, findings in hands for f in findings)]
+    status = worst(everything)
+    level = SEVERITIES.index(status)
+    if level == 0:
+        return status, "ok"
+    prefix = len(hands) > 1
+    texts = [f.reason for f in placement if SEVERITIES.index(f.severity) == level]
+    texts += [(f"{side} hand: " if prefix else "") + f.reason for side, findings in hands
+              for f in findings if SEVERITIES.index(f.severity) == level]
+    return status, "; ".join(dict.fromkeys(texts))
 
 
 @dataclass(frozen=True)
@@ -203,6 +231,8 @@ class AnalysisResult:
     points: tuple[InteractionPoint, ...]
     cells: tuple[CellResult, ...]
     timings_s: dict = field(default_factory=dict)
+    #: manikin id -> ``core.placement.PlacementCheck``: her body and seat, judged.
+    placements: dict = field(default_factory=dict)
 
     def cell(self, point: str, manikin: str) -> CellResult:
         for c in self.cells:
@@ -227,6 +257,7 @@ class AnalysisResult:
             "points": [point_dict(p) for p in self.points],
             "summary": self.summary,
             "cells": [c.to_dict() for c in self.cells],
+            "placements": {mid: check.to_dict() for mid, check in self.placements.items()},
         }
 
 

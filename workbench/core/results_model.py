@@ -20,8 +20,10 @@ from collections.abc import Callable
 import numpy as np
 from psygnal import Signal
 
+from workbench.core.body import floor_height
 from workbench.core.checks import SEVERITIES, worst_status
-from workbench.core.results import ArmSamples
+from workbench.core.placement import body_extent, placed_body
+from workbench.core.results import AFFECTED_WITHIN_M, ArmSamples
 from workbench.core.scene import Layout, Part, connect_all, default_manikins, disconnect_all
 
 __all__ = ["ResultsModel"]
@@ -131,7 +133,25 @@ class ResultsModel:
             if self._arm_samples is None:  # once per results: a drag asks at every move
                 self._arm_samples = ArmSamples(self._results)
             self._stale_cells.update(self._arm_samples.near(lo, hi))
+            self._stale_cells.update(self._bodies_near(lo, hi))
         return (len(self._stale_points), len(self._stale_cells)) != before
+
+    def _bodies_near(self, lo, hi) -> list[tuple[str, str]]:
+        """A cell of each manikin whose body a part in the box [lo, hi] can touch: its
+        re-analysis judges her placement again, and the merge carries it to all her cells
+        (``core.analysis.merge_results``)."""
+        points = self._layout.point_ids
+        if not points:
+            return []
+        manikins = self._layout.manikins or default_manikins()
+        floor = floor_height(manikins)
+        out = []
+        for m in manikins:
+            blo, bhi = body_extent(placed_body(m, floor))
+            gap = np.maximum(np.maximum(lo - bhi, blo - hi), 0.0)
+            if float(np.linalg.norm(gap)) <= AFFECTED_WITHIN_M:
+                out.append((points[0], m.id))
+        return out
 
     def to_recompute(self) -> tuple[tuple[str, ...], bool]:
         """What an incremental analysis must redo: ``(point ids, everything)``.
