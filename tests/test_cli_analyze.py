@@ -90,6 +90,16 @@ def test_summary_table_on_stdout(capsys):
         "\n")[1]
 
 
+def test_where_the_manikins_are_is_printed_when_it_is_not_ok(capsys):
+    """Seated at 450 mm, the 5F's feet hang (her 350 mm popliteal height and 25 mm shoes):
+    the summary says so for her, and not for the 95M."""
+    assert main(["analyze", str(ROOT / "layouts" / "bottle_cap.json"), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    section = out.split("Where the manikins are:")[1].split("Why:")[0]
+    assert "5F: warning: the feet do not reach the floor (75 mm short" in section
+    assert "95M" not in section
+
+
 @pytest.mark.parametrize(
     ("content", "message"),
     [
@@ -125,11 +135,11 @@ def test_pdf_report_of_a_real_analysis(tmp_path, monkeypatch):
     Each mesh file is read once, for the collision checks and the pictures both."""
     import subprocess
 
-    from workbench.io import geometry
+    from workbench.io import meshes
 
     reads = []
-    real_load = geometry.load_mesh
-    monkeypatch.setattr(geometry, "load_mesh",
+    real_load = meshes.load_mesh
+    monkeypatch.setattr(meshes, "load_mesh",
                         lambda path, **kw: reads.append(path) or real_load(path, **kw))
     pdf = tmp_path / "cap.pdf"
     assert main(["analyze", str(ROOT / "layouts" / "bottle_cap.json"), "--pdf", str(pdf),
@@ -142,6 +152,9 @@ def test_pdf_report_of_a_real_analysis(tmp_path, monkeypatch):
     for manikin in ("5F", "50M", "95M"):
         assert manikin in text
     assert "Right hand" in text and "Left hand" in text  # both hands of the two-handed task
+    # The 5F's feet do not reach the floor from the 450 mm seat: said once, on the cover.
+    assert "Where the manikins are" in text
+    assert "5F: the feet do not reach the floor" in " ".join(text.split())
     subprocess.run(["pdftoppm", "-r", "40", "-png", str(pdf), str(tmp_path / "page")],
                    check=True)
     pages = sorted(tmp_path.glob("page-*.png"))

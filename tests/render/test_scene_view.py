@@ -319,3 +319,43 @@ def test_new_results_without_the_cell_take_the_posture_away(analysed_layout):
         sv.set_results({"cells": []})
         assert sv.group("posture") == ()
         assert sv.status_of("far") is None
+
+
+def test_a_body_inside_the_product_is_drawn_in_the_problem_colour(analysed_layout):
+    """The 50M standing with his chest 40 mm into the panel (a real analysis): with a
+    posture shown, his chest is red where the camera sees it; standing clear (the fixture's
+    results), it is not. The body has legs on a floor."""
+    from workbench.core.analysis import analyze
+    from workbench.core.body import body_segments
+    from workbench.io.geometry import load_layout_geometry
+    from workbench.render.body_actors import FLOOR_RGB
+
+    layout, clear_results = analysed_layout
+    geometry = load_layout_geometry(layout)
+    panel_front = float(geometry["panel"][0][:, 1].min())
+    chest = next(s for s in body_segments(anthro.preset("50M")) if s.name == "chest")
+    y = panel_front - float(chest.centre[1] + chest.extent[1]) + 0.04
+    layout.replace_manikin(dataclasses.replace(layout.manikin("50M"), position=(0, y, 0)))
+    results = analyze(layout, geometry).to_dict()
+    assert results["placements"]["50M"]["status"] == "problem"
+    centre = np.array([0.0, y, float(chest.centre[2])])
+    for res, red in ((results, True), (clear_results, False)):
+        if not red:
+            layout.replace_manikin(dataclasses.replace(layout.manikin("50M"),
+                                                       position=(0, 0, 0)))
+            centre = np.array([0.0, 0.0, float(chest.centre[2])])
+        with OffscreenRenderer((800, 600)) as off:
+            sv = SceneView(layout, off.renderer, mesh_loader=load_ref, subscribe=False)
+            try:
+                sv.set_results(res)
+                sv.show_posture("button", "50M")
+                colours_drawn = [tuple(round(c, 2) for c in p.GetProperty().GetColor())
+                                 for p in sv.group("posture")]
+                assert tuple(round(c, 2) for c in FLOOR_RGB) in colours_drawn
+                sv.view("posture")
+                rgb = off.image()
+                col, row = off.world_to_pixel(centre)
+                window = near(rgb, col, row, 3)
+                assert (hue_mask(window[None], "problem")[0].mean() > 0.5) == red, window[:3]
+            finally:
+                sv.close()

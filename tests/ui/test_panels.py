@@ -234,7 +234,10 @@ def test_details_show_a_cell_in_full(qtbot, results):
     hand = cell["hands"][0]
     shown = panel.joint_angles_shown()
     assert shown == pytest.approx(hand["q_deg"], abs=0.051)
-    assert panel.findings_shown() == [f["reason"] for f in hand["findings"]]
+    # Her body's finding first (every hand of hers carries it), then the hand's.
+    assert panel.findings_shown() == [f["reason"] for f in cell["placement"]
+                                      + hand["findings"]]
+    assert cell["placement"][0]["code"] == "body"
     assert panel.rula_shown()["Arm and wrist score"] == str(hand["rula"]["arm_wrist_score"])
     assert "PROBLEM" in panel.status_label.text() and cell["reason"] in panel.status_label.text()
     # a joint at its limit is flagged in the joint table, in the problem colour
@@ -287,7 +290,8 @@ def test_details_hand_chooser_shows_the_other_hand(qtbot, results):
     panel.hand_choice.setCurrentIndex(1)
     other = cell["alternatives"][0]
     assert panel.joint_angles_shown() == pytest.approx(other["q_deg"], abs=0.051)
-    assert panel.findings_shown() == [f["reason"] for f in other["findings"]]
+    assert panel.findings_shown() == [f["reason"] for f in cell["placement"]
+                                      + other["findings"]]
 
 
 def test_details_of_an_unsolved_cell(qtbot):

@@ -37,6 +37,12 @@ def _print_summary(result, out) -> None:
         print(row, file=out)
     s = result.summary
     print(f"\n{s['ok']} ok, {s['warning']} warnings, {s['problem']} problems.", file=out)
+    placed = [(mid, f) for mid, check in result.placements.items() for f in check.findings
+              if f.severity != "ok"]
+    if placed:
+        print("\nWhere the manikins are:", file=out)
+        for mid, f in placed:
+            print(f"  {mid}: {f.severity}: {f.reason}", file=out)
     problems = [c for c in result.cells if c.status != "ok"]
     if problems:
         print("\nWhy:", file=out)

@@ -2,12 +2,12 @@
 
 The arm model (:mod:`workbench.core.arm`) needs only the arm and the shoulders; this module
 gives the rest of the body, standing or seated, so that it can be drawn and checked against
-the product: head, neck, chest, abdomen, pelvis, thighs, knees, lower legs and feet, and the seat a
-seated manikin sits on. Each is a *swept sphere*: a ball of ``radius`` swept over a core
-box of half extents ``half_core`` (all zero: a ball; one non-zero: a capsule; two or three:
-a rounded box), the shape robotics collision checkers use for bodies, because the distance
-to it is the distance to its core less the radius: exact, and cheap
-(:meth:`workbench.core.collision.CollisionWorld.body_clearance`).
+the product: head, neck, shoulders, chest, abdomen, pelvis, thighs, knees, lower legs and
+feet, and the seat a seated manikin sits on. Each is a *swept sphere*: a ball of ``radius``
+swept over a core box of half extents ``half_core`` (all zero: a ball; one non-zero: a
+capsule; two or three: a rounded box), the shape robotics collision checkers use for
+bodies, because the distance to it is the distance to its core less the radius: exact, and
+cheap (:meth:`workbench.core.collision.CollisionWorld.body_clearance`).
 
 Sizes are ANSUR II's (``workbench/data/anthropometry.json``, ``body``; docs/sources.md, Body):
 for a preset the percentile of each dimension, for any other manikin its stature times the
@@ -204,8 +204,16 @@ def _trunk_and_head(a: anthro.Anthropometry, b: BodyDimensions, seated: bool
     crest = b.iliac_crest_height_m - drop
     rib = b.tenth_rib_height_m - drop
     shoulder_top = (a.acromion_height_sitting_m if seated else a.acromion_height_m)
-    chest = _rounded_box("chest", (0.0, 0.0, 0.5 * (rib + shoulder_top)),
-                         (b.chest_breadth_m, b.chest_depth_m, shoulder_top - rib))
+    # The chest's lower end reaches into the abdomen by its rounding, which would leave a
+    # notch at the tenth rib.
+    low_chest = max(rib - 0.5 * b.chest_depth_m, crest)
+    chest = _rounded_box("chest", (0.0, 0.0, 0.5 * (low_chest + shoulder_top)),
+                         (b.chest_breadth_m, b.chest_depth_m, shoulder_top - low_chest))
+    # The shoulders (the deltoids) from one shoulder joint to the other, of the upper
+    # arm's girth: their ends make ANSUR's bideltoid breadth to a centimetre or two.
+    joints = anthro.shoulder_centres_m(a, "seated" if seated else "standing")
+    shoulders = _capsule("shoulders", joints[1], joints[0],
+                         _radius(a.upper_arm_circumference_m))
     depth = b.abdominal_depth_sitting_m if seated else b.waist_depth_m
     low, high = crest - ABDOMEN_OVERLAP_M[0], rib + ABDOMEN_OVERLAP_M[1]
     abdomen = _rounded_box("abdomen", (0.0, 0.5 * (depth - b.chest_depth_m), 0.5 * (low + high)),
@@ -214,7 +222,7 @@ def _trunk_and_head(a: anthro.Anthropometry, b: BodyDimensions, seated: bool
     breadth = b.hip_breadth_sitting_m if seated else b.hip_breadth_m
     pelvis = _rounded_box("pelvis", (0.0, 0.0, 0.5 * (bottom + crest)),
                           (breadth, b.buttock_depth_m, crest - bottom))
-    return [head, neck, chest, abdomen, pelvis]
+    return [head, neck, shoulders, chest, abdomen, pelvis]
 
 
 def _legs(b: BodyDimensions, seated: bool, floor_below_seat_m: float | None,

@@ -158,6 +158,7 @@ def _cover(ix: _Index, overview_png: bytes | None) -> list[Flowable]:
                            ("VALIGN", (0, 0), (-1, -1), "MIDDLE")]))
     story += [t, _p("Dimensions: unweighted ANSUR II percentiles, each dimension on its own "
                     "(see Method and sources).", "grey")]
+    story += _placements(r)
 
     if overview_png is not None:
         story += [Spacer(1, 4 * mm),
@@ -169,6 +170,21 @@ def _cover(ix: _Index, overview_png: bytes | None) -> list[Flowable]:
     t.setStyle(TableStyle([("LEFTPADDING", (0, 0), (-1, -1), 0)]))
     story += [t, Spacer(1, 3 * mm), _matrix(ix), Spacer(1, 2 * mm), _legend(ix)]
     return story
+
+
+def _placements(results: Mapping) -> list[Flowable]:
+    """Where each manikin is, as the analysis judged it before any posture (her body
+    against the product, her feet against the floor): the findings that are not ok."""
+    rows = [[_status_chip(f["severity"]),
+             _p(f"<b>{_esc(mid)}</b>: {_esc(f.get('reason') or '')}", "body")]
+            for mid, check in (results.get("placements") or {}).items()
+            for f in check.get("findings", ()) if f.get("severity") != "ok"]
+    if not rows:
+        return []
+    t = Table(rows, colWidths=[22 * mm, _BODY_W - 22 * mm], hAlign="LEFT")
+    t.setStyle(TableStyle([("VALIGN", (0, 0), (-1, -1), "MIDDLE"),
+                           ("LEFTPADDING", (0, 0), (-1, -1), 0)]))
+    return [Spacer(1, 2 * mm), _p("Where the manikins are", "h2"), t]
 
 
 def _matrix(ix: _Index) -> Flowable:

@@ -9,10 +9,7 @@ import logging
 from functools import lru_cache
 
 import numpy as np
-from vtkmodules.vtkCommonDataModel import vtkPolyData
-from vtkmodules.vtkFiltersSources import vtkSuperquadricSource
 from vtkmodules.vtkRenderingCore import (
-    vtkActor,
     vtkProp,
 )
 
@@ -24,10 +21,7 @@ from workbench.core.scene import (
     InteractionPoint,
     ManikinPlacement,
 )
-from workbench.render import actors, cameras, colours
-
-#: The body sketch drawn with a posture is context: faint, so that it never hides the arm.
-BODY_OPACITY = 0.3
+from workbench.render import actors, body_actors, cameras, colours
 
 
 @lru_cache(maxsize=64)
@@ -39,26 +33,6 @@ def _arm_for(anthropometry, side: str, mode: str, size_m: float) -> Arm:
 
 def _mm_to_m(v) -> np.ndarray | None:
     return None if v is None else np.asarray(v, dtype=float) / 1000.0
-
-
-def _rounded_box(centre, rotation, size) -> vtkActor:
-    """A translucent rounded box (a superquadric) for the torso."""
-    sq = vtkSuperquadricSource()
-    sq.SetAxisOfSymmetry(2)  # z: then Scale is (x, y, z) as given
-    sq.SetToroidal(0)
-    sq.SetThetaRoundness(0.35)
-    sq.SetPhiRoundness(0.35)
-    sq.SetThetaResolution(32)
-    sq.SetPhiResolution(24)
-    sq.SetSize(1.0)
-    sq.SetScale(float(size[0]) / 2.0, float(size[1]) / 2.0, float(size[2]) / 2.0)
-    sq.Update()
-    poly = vtkPolyData()
-    poly.ShallowCopy(sq.GetOutput())
-    t = np.eye(4)
-    t[:3, :3] = rotation
-    t[:3, 3] = centre
-    return actors._actor(actors._transformed(poly, t), colours.BODY_RGB, BODY_OPACITY)
 
 
 def marker_anchor(primitive) -> tuple[np.ndarray, float]:
@@ -139,13 +113,16 @@ class ScenePostures:
             props += arm_props
             pts += arm_pts
         used = {h["hand"] for h in hands}
-        body_key = (manikin, frozenset(used))
-        body_props = self._body_cache.get(body_key)
-        if body_props is None:  # the same sketch for every posture of this manikin
+        placement = ((self.results.results or {}).get("placements") or {}).get(manikin_id)
+        body_key = (manikin, frozenset(used), repr(placement))
+        drawn = self._body_cache.get(body_key)
+        if drawn is None:  # the same body for every posture of this manikin
             if len(self._body_cache) >= 8:
                 self._body_cache.clear()
-            body_props = self._body_cache[body_key] = self._body_props(manikin, used)
-        props += body_props
+            drawn = self._body_cache[body_key] = body_actors.body_props(
+                manikin, used, placement, self.layout.manikins)
+        body_props, floor = drawn
+        props += [*body_props, floor]
         pts.append(manikin.shoulder2world("right")[:3, 3])
         pts.append(manikin.shoulder2world("left")[:3, 3])
         self._set_group(("posture",), props)
@@ -158,8 +135,10 @@ class ScenePostures:
             "lateral": {s: body[:3, 0] * (1.0 if s == "right" else -1.0)
                         for s in ("right", "left")},
             "body_polys": [p.GetMapper().GetInput() for p in body_props],
-            # the head and the shoulders are framed too: a person, not a floating arm
-            "context": self._upper_body_points(manikin),
+            # the head and the shoulders are framed too: a person, not a floating arm; and
+            # where her body is inside the product, so that it shows
+            "context": self._upper_body_points(manikin) + body_actors.hit_points(
+                manikin, placement, self.layout.manikins),
         }
 
     def _arm_props(self, point: InteractionPoint, manikin: ManikinPlacement, hand: dict,
@@ -214,43 +193,6 @@ class ScenePostures:
         rs = manikin.shoulder2world("right")[:3, 3]
         ls = manikin.shoulder2world("left")[:3, 3]
         return [rs, ls, 0.5 * (rs + ls) + 0.12 * body[:3, 2]]
-
-    def _body_props(self, manikin: ManikinPlacement, used: set[str]) -> list[vtkProp]:
-        """A faint sketch of the manikin: torso, head and the arms not in use, hanging."""
-        a = manikin.anthropometry
-        body = manikin.body2world()
-        rs = manikin.shoulder2world("right")[:3, 3]
-        ls = manikin.shoulder2world("left")[:3, 3]
-        mid = 0.5 * (rs + ls)
-        up = body[:3, 2]
-        seated = manikin.posture == "seated"
-        ground = body[:3, 3]
-        bottom = ground + up * (0.04 if seated else 0.52 * a.stature_m)
-        top_of_head = ground + up * (a.sitting_height_m if seated else a.stature_m)
-        props: list[vtkProp] = []
-        half_w = 0.5 * float(np.linalg.norm(rs - ls))
-        torso_top = mid + 0.035 * up  # the acromions sit above the joint centres
-        height = float(np.dot(torso_top - bottom, up))
-        props.append(_rounded_box(0.5 * (torso_top + bottom), body[:3, :3],
-                                  (2 * half_w * 0.92, 0.22 * a.stature_m / 1.755, height)))
-        head_r = 0.095 * a.stature_m / 1.755
-        head = top_of_head - up * head_r * 1.1
-        props.append(actors.capsule_actor(torso_top, head - up * head_r * 0.6, 0.05,
-                                          colours.BODY_RGB))
-        props.append(actors.capsule_actor(head - 0.2 * head_r * up, head + 0.2 * head_r * up,
-                                          head_r, colours.BODY_RGB))
-        for side in ("right", "left"):
-            if side in used:
-                continue
-            s = rs if side == "right" else ls
-            lateral = body[:3, 0] * (1.0 if side == "right" else -1.0)
-            e = s - up * a.upper_arm_m * 0.99 + lateral * 0.03
-            w = e - up * a.forearm_m * 0.94 + body[:3, 1] * 0.08
-            props.append(actors.capsule_actor(s, e, 0.038, colours.BODY_RGB))
-            props.append(actors.capsule_actor(e, w, (0.032, 0.024), colours.BODY_RGB))
-        for p in props:
-            p.GetProperty().SetOpacity(BODY_OPACITY)
-        return props
 
     def _posture_camera(self) -> None:
         meta = self._posture_meta

@@ -325,7 +325,10 @@ class DetailsPanel(QScrollArea):
         self._fill_joints(hand, findings)
         self._fill_rula(hand.get("rula"))
         self._fill_clearance(hand.get("clearance"))
-        self._fill_findings(findings)
+        # The manikin's own findings (her body against the product) first: every hand of
+        # hers carries them.
+        placement = list((self._cell or {}).get("placement", []))
+        self._fill_findings(placement + findings)
         used = self._cell is not None and any(hand is h for h in self._cell.get("hands", []))
         try:
             captions = motion_captions(self._cell, self._point_label) if used else None
