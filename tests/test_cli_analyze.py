@@ -163,3 +163,23 @@ def test_pdf_report_of_a_real_analysis(tmp_path, monkeypatch):
 
     cover = matplotlib.image.imread(pages[0])
     assert cover[..., :3].std() > 0.05  # not a blank page: the overview picture is there
+
+
+def test_a_mesh_moved_in_the_file_away_from_its_points_is_said(tmp_path, capsys):
+    """The bottle moved 200 mm along the table in the layout file, its points left where
+    they were: the analysis warns, naming the points and the parts they are off."""
+    doc = json.loads((ROOT / "layouts" / "bottle_cap.json").read_text())
+    for mesh in doc["meshes"]:
+        mesh["path"] = str((ROOT / "layouts" / mesh["path"]).resolve())
+        if mesh["id"] == "bottle_with_cap":
+            mesh["placement"]["position_mm"][0] += 200
+    moved = tmp_path / "moved.json"
+    moved.write_text(json.dumps(doc))
+    assert main(["analyze", str(moved), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    # 200 mm less the half widths of the cap (16 mm) and the bottle (35 mm): the centres
+    # are that far outside the moved parts' boxes.
+    assert "lies 184 mm from its part 'Cap'" in err
+    assert "lies 165 mm from its part 'Bottle'" in err
+    assert main(["analyze", str(ROOT / "layouts" / "bottle_cap.json"), "--quiet"]) == 0
+    assert "from its part" not in capsys.readouterr().err

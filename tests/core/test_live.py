@@ -12,13 +12,14 @@ import trimesh
 from workbench.core.analysis import analyze
 from workbench.core.collision import ArmVolumes, CollisionWorld
 from workbench.core.live import LiveCell
-from workbench.core.primitives import Cylinder, PushPoint
+from workbench.core.primitives import Cylinder, PushPoint, Rod
 from workbench.core.scene import (
     HandGrasp,
     InteractionPoint,
     Layout,
     MeshRef,
     Part,
+    Task,
     moved_control,
     moved_point,
 )
@@ -150,6 +151,33 @@ def test_moved_control_moves_the_part_and_its_points():
     part, points = moved_control(layout, "panel", t)
     assert [p.id for p in points] == ["button"]
     assert np.allclose(points[0].primitive.position, [0.01, 0.43, 1.23])
+
+
+def test_a_turned_part_turns_its_points_their_tasks_and_a_levers_pivot():
+    """The panel turned 90 deg about z through (0, 0.5, 0) and lifted 0.1 m: a lever on it
+    (a rod pulled through 30 deg about a pivot below its grip, about the x axis) comes out
+    where a hand calculation puts it: x -> y, y -> -x about the centre of turning."""
+    turn = np.array([[0.0, -1.0, 0.0, 0.5], [1.0, 0.0, 0.0, 0.5], [0.0, 0.0, 1.0, 0.1],
+                     [0.0, 0.0, 0.0, 1.0]])  # p -> R (p - c) + c + (0, 0, 0.1), c = (0, .5, 0)
+    lever = InteractionPoint("lever", "Lever", Rod((0.2, 0.4, 1.0), (1, 0, 0), 0.012, 0.1),
+                             "cylindrical", "right", part="panel",
+                             task=Task("turn", angle_deg=30.0, direction=(1, 0, 0),
+                                       pivot=(0.2, 0.45, 0.8)))
+    layout = small_layout()
+    layout.add_point(lever)
+    part, points = moved_control(layout, "panel", turn)
+    np.testing.assert_allclose(part.mesh.placement, turn @ translation([0.0, 0.5, 0.0]))
+    moved = next(p for p in points if p.id == "lever")
+    np.testing.assert_allclose(moved.primitive.centre, [0.1, 0.7, 1.1], atol=1e-12)
+    np.testing.assert_allclose(moved.primitive.axis, [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(moved.task.direction, [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(moved.task.pivot, [0.05, 0.7, 0.9], atol=1e-12)
+    assert moved.task.angle_deg == 30.0
+    # A translation moves the pivot too (it used to stay behind).
+    shifted = moved_point(lever, [0.0, 0.0, 0.05])
+    np.testing.assert_allclose(shifted.task.pivot, [0.2, 0.45, 0.85])
+    with pytest.raises(ValueError, match="translation_m"):
+        moved_control(layout, "panel", np.diag([1.0, 1.0, -1.0, 1.0]))  # a mirror
 
 
 def test_moved_point_and_validation():

@@ -23,7 +23,15 @@ from workbench.core.checks import DEFAULT_SETTINGS, Finding, Settings, worst
 from workbench.core.collision import Clearance, CollisionWorld
 from workbench.core.scene import ManikinPlacement
 
-__all__ = ["PlacementCheck", "body_extent", "check_placement", "check_placements", "placed_body"]
+__all__ = [
+    "POINT_OFF_PART_M",
+    "PlacementCheck",
+    "body_extent",
+    "check_placement",
+    "check_placements",
+    "placed_body",
+    "points_off_their_parts",
+]
 
 
 #: The lower legs' tilts a seated person takes, in the order tried (deg, positive with the
@@ -181,3 +189,39 @@ def body_extent(segments) -> tuple[np.ndarray, np.ndarray]:
     lo = np.min([s.centre - s.extent for s in segments], axis=0)
     hi = np.max([s.centre + s.extent for s in segments], axis=0)
     return lo, hi
+
+
+#: How far (m) a control may lie from its part's bounding box before the layout is said to
+#: disagree with its mesh (an ESTIMATE: a knob's grasp lies on or just off its surface; a
+#: centimetre allows for a primitive fitted a little proud).
+POINT_OFF_PART_M = 0.01
+
+
+def points_off_their_parts(layout, geometry: Mapping[str, tuple]) -> list[str]:
+    """The controls that lie away from the part they are tagged on: what a mesh moved in
+    the layout file (or replaced by a revised CAD file) leaves behind, silently otherwise.
+
+    ``geometry``: part id -> ``(vertices (n, 3) metres, faces)`` in the product frame, as
+    the analysis takes it. A point whose primitive's centre (a push point's position) lies
+    more than :data:`POINT_OFF_PART_M` outside its part's bounding box is named, with the
+    distance and the part's name, in a sentence for a person.
+    """
+    out = []
+    for point in layout.points:
+        pairs = [(point.part, point.primitive)]
+        if point.left is not None and point.left.part is not None:
+            pairs.append((point.left.part, point.left.primitive))
+        for pid, primitive in pairs:
+            if pid is None or pid not in geometry or len(geometry[pid][0]) == 0:
+                continue
+            v = np.asarray(geometry[pid][0], dtype=float)
+            centre = np.asarray(getattr(primitive, "centre", getattr(primitive, "position",
+                                                                     None)), dtype=float)
+            gap = np.maximum(np.maximum(v.min(0) - centre, centre - v.max(0)), 0.0)
+            off = float(np.linalg.norm(gap))
+            if off > POINT_OFF_PART_M:
+                label = point.label or point.id
+                out.append(f"point {label!r} lies {off * 1000:.0f} mm from its part "
+                           f"{layout.part(pid).name or pid!r}: if the part's mesh moved, "
+                           "move the point with it (or tag it again)")
+    return out

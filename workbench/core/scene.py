@@ -47,6 +47,7 @@ from workbench.core.scene_items import (
     _check_vector,
     default_manikins,
 )
+from workbench.core.transforms import check_transform
 
 __all__ = [
     "HANDS",
@@ -74,48 +75,69 @@ __all__ = [
 # ---------------------------------------------------------------------------------------
 # Moving a control (pure: the layout is not changed; the caller replaces the items)
 # ---------------------------------------------------------------------------------------
-def _translation(translation_m: Any) -> np.ndarray:
+def _motion(motion: Any, name: str = "translation_m") -> np.ndarray:
+    """A rigid 4x4 from a translation ``(3,)`` (metres) or a rigid transform ``(4, 4)``."""
+    if np.shape(motion) == (4, 4):
+        return check_transform(motion, name)
     t = np.eye(4)
-    t[:3, 3] = _check_vector(translation_m, "translation_m")
+    t[:3, 3] = _check_vector(motion, name)
     return t
 
 
-def moved_point(point: InteractionPoint, translation_m) -> InteractionPoint:
-    """The interaction point translated by ``translation_m`` (3,) metres, product frame.
+def _moved_task(task, t: np.ndarray):
+    """A task moved with its control: a turn's axis and a lever's pivot turn and move with
+    it (a direction only turns)."""
+    if task is None:
+        return None
+    changes = {}
+    if task.direction is not None:
+        changes["direction"] = t[:3, :3] @ task.direction
+    if task.pivot is not None:
+        changes["pivot"] = t[:3, :3] @ task.pivot + t[:3, 3]
+    return dataclasses.replace(task, **changes) if changes else task
 
-    Its primitive and, for a two-handed point, the left hand's own grasp move together: they
-    are one control. The part it is on is not moved (see :func:`moved_control`).
+
+def moved_point(point: InteractionPoint, translation_m) -> InteractionPoint:
+    """The interaction point moved by ``translation_m``: a translation (3,) metres, or a
+    rigid transform (4, 4), product frame.
+
+    Its primitive, its task's axis and pivot and, for a two-handed point, the left hand's
+    own grasp move together: they are one control. The part it is on is not moved (see
+    :func:`moved_control`).
 
     Raises
     ------
     ValueError
-        ``"translation_m: ..."`` for anything but 3 finite numbers, or a non-point.
+        ``"translation_m: ..."`` for anything but 3 finite numbers or a rigid transform,
+        or a non-point.
     """
     if not isinstance(point, InteractionPoint):
         raise ValueError(f"point: must be an InteractionPoint, got {type(point).__name__}")
-    t = _translation(translation_m)
+    t = _motion(translation_m)
     left = None if point.left is None else dataclasses.replace(
         point.left, primitive=point.left.primitive.transformed(t))
-    return dataclasses.replace(point, primitive=point.primitive.transformed(t), left=left)
+    return dataclasses.replace(point, primitive=point.primitive.transformed(t), left=left,
+                               task=_moved_task(point.task, t))
 
 
 def moved_control(layout: Layout, part_id: str, translation_m
                   ) -> tuple[Part, tuple[InteractionPoint, ...]]:
-    """A part and the interaction points on it, translated together in the product frame.
+    """A part and the interaction points on it, moved together in the product frame.
 
-    Dragging a control moves its geometry and the grasp on it as one: the part's mesh
-    placement becomes ``T @ placement`` (``T`` the translation), and every point whose
-    ``part`` is ``part_id`` is translated by :func:`moved_point` (with its left-hand grasp,
-    if any, since that belongs to the same point). The layout is not changed: the caller
-    applies the items with ``layout.replace_part`` / ``layout.replace_point`` (one undo
-    step), or only evaluates them (a live drag).
+    Dragging a control, or placing a part anew, moves its geometry and the grasp on it as
+    one: the part's mesh placement becomes ``T @ placement`` (``T`` the translation or
+    rigid transform), and every point whose ``part`` is ``part_id`` is moved by
+    :func:`moved_point` (with its left-hand grasp, if any, since that belongs to the same
+    point). The layout is not changed: the caller applies the items with
+    ``layout.replace_part`` / ``layout.replace_point`` (one undo step), or only evaluates
+    them (a live drag).
 
     Parameters
     ----------
     layout : Layout
     part_id : str
-    translation_m : (3,) float
-        Metres, product frame.
+    translation_m : (3,) float or (4, 4) float
+        Metres, product frame: a translation, or a rigid transform.
 
     Returns
     -------
@@ -129,12 +151,12 @@ def moved_control(layout: Layout, part_id: str, translation_m
     KeyError
         If the layout has no such part.
     ValueError
-        If ``translation_m`` is not 3 finite numbers.
+        If ``translation_m`` is neither 3 finite numbers nor a rigid transform.
     """
-    t = _translation(translation_m)
+    t = _motion(translation_m)
     part = layout.part(part_id)
     mesh = dataclasses.replace(part.mesh, placement=t @ part.mesh.placement)
-    points = tuple(moved_point(p, t[:3, 3]) for p in layout.points if p.part == part_id)
+    points = tuple(moved_point(p, t) for p in layout.points if p.part == part_id)
     return dataclasses.replace(part, mesh=mesh), points
 
 

@@ -9,7 +9,6 @@ in a message box and changes nothing.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 
 import numpy as np
 from PySide6.QtGui import QUndoStack
@@ -108,13 +107,14 @@ class LayoutEditor:
         return self.add_items(f"Add manikin {new.id}", [new])
 
     def edit_part(self, new: Part) -> bool:
-        """A part's placement changed: a translation moves the controls on it too, in the
-        same undo step (a knob moved in the properties takes its grasp point along)."""
+        """A part's placement changed: the controls on it move with it (translated and
+        turned), in the same undo step (a knob moved in the properties takes its grasp
+        point along)."""
         old = self.layout.part(new.id)
-        delta = np.asarray(new.mesh.placement)[:3, 3] - np.asarray(old.mesh.placement)[:3, 3]
-        same_rotation = np.allclose(new.mesh.placement[:3, :3], old.mesh.placement[:3, :3])
         items: list = [new]
-        if same_rotation and np.any(np.abs(delta) > 0):
-            part, points = moved_control(self.layout, new.id, delta)
-            items = [replace(new, mesh=part.mesh), *points]
+        if not np.array_equal(new.mesh.placement, old.mesh.placement):
+            move = np.asarray(new.mesh.placement) @ np.linalg.inv(old.mesh.placement)
+            move[3] = (0.0, 0.0, 0.0, 1.0)
+            _, points = moved_control(self.layout, new.id, move)
+            items = [new, *points]
         return self.replace_items(f"Edit {item_label(self.layout, 'part', new.id)}", items)
