@@ -272,7 +272,9 @@ def build_operation_panel(assets_dir: Path = ASSETS, layouts_dir: Path = LAYOUTS
 def build_bottle_cap(assets_dir: Path = ASSETS, layouts_dir: Path = LAYOUTS) -> Layout:
     placement = np.eye(4)
     placement[:3, 3] = np.asarray(A.BOTTLE_ON_TABLE) * MM
-    bottle_ref = _mesh_ref("bottle_with_cap.step", "m", assets_dir, layouts_dir, placement)
+    # A STEP's units are the ones it declares (SI_UNIT(.MILLI.,.METRE.)): OpenCASCADE
+    # applies them, so the layout says them.
+    bottle_ref = _mesh_ref("bottle_with_cap.step", "mm", assets_dir, layouts_dir, placement)
     table_ref = _mesh_ref("table.glb", "m", assets_dir, layouts_dir)
     loaded = load_mesh(assets_dir / "bottle_with_cap.step", placement=placement)
     parts = {p.name: p for p in loaded.parts}

@@ -40,8 +40,9 @@ ROOT = Path(__file__).resolve().parents[2]
 # ---------------------------------------------------------------------------------------
 @pytest.fixture
 def registry(monkeypatch):
-    """An empty migration registry, restored after the test."""
-    monkeypatch.setattr(layout_migrations, "_MIGRATIONS", {})
+    """The migration registry without the synthetic version 0 steps the tests add (the real
+    chain kept), restored after the test."""
+    monkeypatch.setattr(layout_migrations, "_MIGRATIONS", dict(layout_migrations._MIGRATIONS))
     return layout_migrations._MIGRATIONS
 
 
@@ -69,9 +70,9 @@ def test_an_older_version_is_migrated_on_load(tmp_path, registry, meshes):
 
 
 def test_migrations_chain_one_version_at_a_time(registry, monkeypatch):
-    monkeypatch.setitem(layout_base._CURRENT, "layout", 3)
+    monkeypatch.setitem(layout_base._CURRENT, "layout", 4)
     steps = []
-    for v in (1, 2):
+    for v in (2, 3):
         @migration("layout", v)
         def _step(doc, v=v):
             steps.append(v)
@@ -80,30 +81,30 @@ def test_migrations_chain_one_version_at_a_time(registry, monkeypatch):
             return doc
 
     doc = {"format": LAYOUT_FORMAT, "version": 1}
-    out = lf.migrate(doc, "layout")
-    assert steps == [1, 2] and out["version"] == 3 and out["history"] == [1, 2]
+    out = lf.migrate(doc, "layout")  # the real step 1 -> 2, then the two above
+    assert steps == [2, 3] and out["version"] == 4 and out["history"] == [2, 3]
     assert doc == {"format": LAYOUT_FORMAT, "version": 1}  # the input is untouched
-    out = lf.migrate({"format": LAYOUT_FORMAT, "version": 2}, "layout")
-    assert out["history"] == [2]
+    out = lf.migrate({"format": LAYOUT_FORMAT, "version": 3}, "layout")
+    assert out["history"] == [3]
 
 
 def test_broken_migrations_give_clean_messages(registry, monkeypatch, tmp_path):
-    monkeypatch.setitem(layout_base._CURRENT, "layout", 3)
+    monkeypatch.setitem(layout_base._CURRENT, "layout", 4)
 
-    @migration("layout", 1)
+    @migration("layout", 2)
     def _bad_version(doc):
         return doc  # forgets to bump the version
 
-    @migration("layout", 2)
+    @migration("layout", 3)
     def _crash(doc):
         raise KeyError("points")
 
-    with pytest.raises(LayoutFileError, match="upgrading from version 1 did not give version 2"):
-        lf.migrate({"version": 1}, "layout")
-    with pytest.raises(LayoutFileError, match="upgrading from version 2 failed: 'points'"):
+    with pytest.raises(LayoutFileError, match="upgrading from version 2 did not give version 3"):
         lf.migrate({"version": 2}, "layout")
-    with pytest.raises(LayoutFileError, match="version 4 is newer than this workbench reads"):
-        lf.migrate({"version": 4}, "layout")
+    with pytest.raises(LayoutFileError, match="upgrading from version 3 failed: 'points'"):
+        lf.migrate({"version": 3}, "layout")
+    with pytest.raises(LayoutFileError, match="version 5 is newer than this workbench reads"):
+        lf.migrate({"version": 5}, "layout")
     with pytest.raises(ValueError, match="already exists"):
         migration("layout", 1)(lambda doc: doc)
     with pytest.raises(ValueError, match="kind"):

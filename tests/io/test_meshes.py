@@ -236,7 +236,7 @@ def test_panel_step_glb_3mf_agree_in_metres(panels):
     """The three files of one panel give the same parts, in the same places, of the same
     volume and area. Not the same triangles: STEP is tessellated by OpenCASCADE at load, and
     its triangulation may change with cascadio's release."""
-    assert panels["step"].units == "m"
+    assert panels["step"].units == "mm"  # what the file declares (cascadio hands over m)
     assert panels["glb"].units == "m"
     assert panels["3mf"].units == "mm"
     reference = panels["glb"]
@@ -285,22 +285,31 @@ def test_step_assembly_parts_and_stp_suffix(converted):
     assert stp.part_names == PANEL_PARTS
 
 
-def test_step_refuses_a_unit_it_cannot_apply():
-    with pytest.raises(MeshError, match=r"operation_panel\.step.*units='mm' cannot apply"):
-        load_mesh(PANEL["step"], units="millimetres")
+def test_step_takes_the_unit_it_declares_and_refuses_another():
+    """The panel declares SI_UNIT(.MILLI.,.METRE.): "mm" says so, "m" is what OpenCASCADE
+    hands over (what layouts had to say before), "in" contradicts the file."""
+    as_declared = load_mesh(PANEL["step"], units="millimetres")
+    assert as_declared.units == "mm"
     assert load_mesh(PANEL["step"], units="m").units == "m"
+    with pytest.raises(MeshError, match=r"operation_panel\.step: units='in' contradicts the "
+                                        r"file, which declares millimetres \(SI_UNIT\(\.MILLI"):
+        load_mesh(PANEL["step"], units="in")
 
 
 @pytest.mark.parametrize(
-    ("key", "size_m"),
-    [("igs", (0.010, 0.020)), ("iges", (0.0254, 0.0508)), ("iges_m", (0.010, 0.020))],
-)
-def test_iges_is_read_in_the_files_own_unit(converted, key, size_m):
+    ("key", "unit", "size_m"),
+    [("igs", "mm", (0.010, 0.020)), ("iges", "in", (0.0254, 0.0508)),
+     ("iges_m", "m", (0.010, 0.020))],
+)  # fmt: skip
+def test_iges_is_read_in_the_files_own_unit(converted, key, unit, size_m):
     # cascadio 0.1.1 hands IGES over in millimetres (not metres like STEP) whatever the
-    # file declares; this pins that measured behaviour.
+    # file declares; this pins that measured behaviour. The unit recorded is the file's.
     loaded = load_mesh(converted[key])
-    assert loaded.units == "mm"
+    assert loaded.units == unit
     np.testing.assert_allclose(np.ptp(loaded.parts[0].vertices, axis=0), [*size_m, 0], atol=1e-9)
+    assert load_mesh(converted[key], units=unit).units == unit
+    with pytest.raises(MeshError, match=r"units='cm' contradicts the file, which declares "):
+        load_mesh(converted[key], units="cm")
 
 
 @pytest.mark.parametrize("ext", ["ply", "off", "obj", "stl", *PYMESHLAB_WRITTEN, "x3dv"])
@@ -367,12 +376,18 @@ def test_split_modes(panels):
     assert one.part_names == ("operation_panel",)
     assert len(one.parts[0].faces) == sum(len(p.faces) for p in panels["glb"].parts)
     components = load_mesh(PANEL["step"], split="components")
-    assert components.part_names == tuple(f"operation_panel_{i}" for i in range(8))
-    # Components follow the file order of their first face, so they match the named parts.
-    for component, named in zip(components.parts, panels["step"].parts, strict=True):
-        np.testing.assert_allclose(component.bounds, named.bounds, atol=1e-12)
+    # In reading order on the panel's front (thinnest along y: up is +z, right +x): the
+    # visor on top, the two big knobs (z 160), the panel and the handle (centres z 125 and
+    # 110, each within the other's height), the button (z 101-119: the panel's centre is
+    # above it), the small knob and the toggle (centres z 75 and 72).
+    named = {tuple(np.round(p.bounds, 9).ravel()): p.name for p in panels["step"].parts}
+    order = [named[tuple(np.round(c.bounds, 9).ravel())] for c in components.parts]
+    assert order == ["visor", "knob_tuning", "knob_volume", "handle_left", "panel",
+                     "button_start", "knob_small", "toggle_power"]
+    assert components.part_names[:4] == ("operation_panel row 1 #1", "operation_panel row 2 #1",
+                                         "operation_panel row 2 #2", "operation_panel row 3 #1")
     knob = load_mesh(KNOB_STL, split="components")
-    assert knob.part_names == ("heathkit_knob_medium_concentric_0",)
+    assert knob.part_names == ("heathkit_knob_medium_concentric 1",)
     with pytest.raises(MeshError, match=r"heathkit_knob_medium_concentric\.stl.*split"):
         load_mesh(KNOB_STL, split="parts")
 

@@ -32,6 +32,7 @@ from psygnal import Signal, SignalGroup
 
 from workbench.core.scene_items import (
     HANDS,
+    MESH_SPLITS,
     MESH_UNITS,
     MESH_UNITS_TO_M,
     PLACEMENT_ATOL,
@@ -51,6 +52,7 @@ from workbench.core.transforms import check_transform
 
 __all__ = [
     "HANDS",
+    "MESH_SPLITS",
     "MESH_UNITS",
     "MESH_UNITS_TO_M",
     "PLACEMENT_ATOL",

@@ -44,6 +44,11 @@ MESH_UNITS_TO_M: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0
 #: The unit names, in that order.
 MESH_UNITS: tuple[str, ...] = tuple(MESH_UNITS_TO_M)
 
+#: How a mesh file is cut into parts (``MeshRef.split``): by its own nodes (a STEP
+#: assembly's products, a glTF's nodes; the whole file when it has one), into every
+#: separate body (a keypad's key caps, named in reading order), or not at all.
+MESH_SPLITS: tuple[str, ...] = ("auto", "components", "none")
+
 
 #: Placements compare equal within this (metres for the translation, matrix entries for the
 #: rotation): a layout file stores the rotation as Euler angles in degrees for people to read,
@@ -215,6 +220,10 @@ class MeshRef(_ValueItem):
         is noticed on reload; ``None`` when not recorded.
     placement : (4, 4) float
         Rigid mesh-to-product transform in metres, applied after the unit conversion.
+    split : str
+        How the file is cut into parts, one of :data:`MESH_SPLITS`: ``"auto"`` (its own
+        nodes), ``"components"`` (every separate body: a file of many controls) or
+        ``"none"`` (the whole file, one part).
 
     Notes
     -----
@@ -226,6 +235,7 @@ class MeshRef(_ValueItem):
     units: str = "mm"
     sha256: str | None = None
     placement: np.ndarray = field(default_factory=lambda: np.eye(4))
+    split: str = "auto"
 
     def __post_init__(self) -> None:
         if not isinstance(self.path, str) or not self.path.strip():
@@ -238,18 +248,20 @@ class MeshRef(_ValueItem):
                 raise ValueError(f"sha256: must be 64 hex digits or None, got {self.sha256!r}")
             object.__setattr__(self, "sha256", self.sha256.lower())
         object.__setattr__(self, "placement", _check_rigid(self.placement, "placement"))
+        _check_choice(self.split, "split", MESH_SPLITS)
 
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
             return NotImplemented
         return (
-            (self.path, self.units, self.sha256) == (other.path, other.units, other.sha256)
+            (self.path, self.units, self.sha256, self.split)
+            == (other.path, other.units, other.sha256, other.split)
             and bool(np.allclose(self.placement, other.placement, rtol=0.0,
                                  atol=PLACEMENT_ATOL))
         )
 
     def __hash__(self) -> int:
-        return hash(("MeshRef", self.path, self.units, self.sha256))
+        return hash(("MeshRef", self.path, self.units, self.sha256, self.split))
 
 
 @dataclass(frozen=True, eq=False)

@@ -114,3 +114,15 @@ def _migrate(doc: Mapping[str, Any], kind: str, deep: bool = False) -> dict[str,
                            f"{version + 1}")
         version += 1
     return out
+
+
+# ---------------------------------------------------------------------------------------
+# The chain
+# ---------------------------------------------------------------------------------------
+@migration("layout", 1)
+def _layout_1_to_2(doc: dict[str, Any]) -> dict[str, Any]:
+    """Version 2 added two optional fields, whose absence means what version 1 meant: a
+    mesh's ``split`` (``"auto"``: the file's own nodes) and a left-hand grasp's ``part``
+    (the point's part)."""
+    doc["version"] = 2
+    return doc

@@ -45,7 +45,7 @@ from workbench.io.layout_schema import (
     SESSION_FORMAT,
     anthropometry_file_keys,
 )
-from workbench.io.meshes import MeshError, file_sha256
+from workbench.io.meshes import MeshError, cad_units, file_sha256
 from workbench.io.results_file import check_results
 
 # ---------------------------------------------------------------------------------------
@@ -193,6 +193,7 @@ class _Reader:
                 units=d["units"],
                 sha256=d.get("sha256"),
                 placement=_placement_from_file(d.get("placement")),
+                split=d.get("split", "auto"),
             )
         except ValueError as exc:
             self.report.model_error(path, exc, {"rotation_deg": "placement.rotation_deg"})
@@ -210,6 +211,7 @@ class _Reader:
         if not os.path.isfile(ref.path):
             self.report.add(where, f"{shown} is not a file ({looked})")
             return
+        self._check_cad_units(path, shown, ref)
         if ref.sha256 is None:
             return
         if ref.path not in self._digests:
@@ -222,6 +224,22 @@ class _Reader:
         if digest is not None and digest != ref.sha256:
             self.report.warn(where, f"{shown} has changed since the layout recorded it (its "
                                     "SHA-256 differs); check the parts and points on it")
+
+    def _check_cad_units(self, path: _PathT, shown: str, ref: MeshRef) -> None:
+        """A STEP's or IGES's ``units`` says the unit the file declares: OpenCASCADE reads
+        it in that unit whatever the layout says (``meshes.cad_units``, as the loader)."""
+        cad = cad_units(ref.path, ref.units)
+        where = (*path, "units")
+        if cad is None:
+            return
+        if cad.verdict == "contradicts":
+            self.report.add(where, f"{ref.units!r} contradicts {shown}, which declares "
+                                   f"{cad.declared}: OpenCASCADE reads a {cad.fmt} in the unit "
+                                   f"it declares, so write {cad.write!r}")
+        elif cad.verdict == "reader" and cad.unit is not None:
+            self.report.warn(where, f"{ref.units!r} is the unit OpenCASCADE hands a {cad.fmt} "
+                                    f"over in, which layouts had to say before; {shown} "
+                                    f"declares {cad.declared}: write {cad.unit!r}")
 
     def part(self, path: _PathT, d: Mapping[str, Any], meshes: Mapping[str, MeshRef | None]
              ) -> Part | None:

@@ -107,6 +107,8 @@ def _layout_doc(layout: Layout, base_dir: Path) -> dict[str, Any]:
     for mesh_id, ref in entries:
         entry: dict[str, Any] = {"id": mesh_id, "path": _relative_posix(ref.path, base_dir),
                                  "units": ref.units}
+        if ref.split != "auto":  # the default, left out as files before it had it
+            entry["split"] = ref.split
         if ref.sha256 is not None:
             entry["sha256"] = ref.sha256
         entry["placement"] = {

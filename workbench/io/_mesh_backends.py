@@ -20,8 +20,10 @@ from types import ModuleType
 
 import numpy as np
 
+from workbench.io import _assembly_names as names
 from workbench.io import _loader_runner, _pymeshlab_runner
 from workbench.io import _mesh_sniff as sniff
+from workbench.io._cad_text import step_instance_products
 from workbench.io.mesh_formats import (
     _UNITS_FIXED_BY_READER,
     MAX_3MF_XML_MB,
@@ -91,11 +93,13 @@ def _colour_of(geometry) -> np.ndarray | None:
     return None
 
 
-def _scene_parts(scene, notes: list[str]) -> list[_RawPart]:
+def _scene_parts(scene, notes: list[str],
+                 rename: Callable[[list[str]], list[str]] | None = None) -> list[_RawPart]:
     """Turn a trimesh Scene into parts, one per geometry node, transforms applied.
 
     Nodes are ordered by their geometry's place in the file (``scene.geometry`` keeps
-    file order; the graph's own order differs between STEP, GLB and 3MF).
+    file order; the graph's own order differs between STEP, GLB and 3MF). A part is named
+    after its node, or by ``rename``, given every part's node name in that order.
     """
     order = {name: i for i, name in enumerate(scene.geometry)}
     nodes = sorted(
@@ -116,7 +120,27 @@ def _scene_parts(scene, notes: list[str]) -> list[_RawPart]:
         parts.append(_RawPart(str(node), vertices, np.asarray(faces), _colour_of(geometry)))
     if skipped:
         notes.append(f"ignored {len(skipped)} node(s) without triangles: {', '.join(skipped)}")
+    if rename is not None and parts:
+        for part, name in zip(parts, rename([p.name for p in parts]), strict=True):
+            part.name = name
     return parts
+
+
+def _assembly_renamer(paths: dict[str, list[names.Level]]
+                      ) -> Callable[[list[str]], list[str]]:
+    """Name STEP parts after their products and assemblies (:mod:`._assembly_names`),
+    from the node tokens :func:`._assembly_names.tokenised` gave them."""
+
+    def rename(nodes: list[str]) -> list[str]:
+        levels = [paths.get(names.token_of(node) or "") for node in nodes]
+        if any(level is None for level in levels):  # not cascadio's tree: keep its names
+            return nodes
+        try:
+            return names.part_names(levels)
+        except RecursionError:  # an assembly nested past any CAD's: the instance names
+            return nodes
+
+    return rename
 
 
 def _check_trimesh_input(path: pathlib.Path, suffix: str) -> None:
@@ -215,6 +239,15 @@ def _step_vocabulary() -> bytes | None:
     return sniff.step_vocabulary(libraries)
 
 
+def _step_products(path: pathlib.Path) -> dict[str, str]:
+    """A STEP's instance -> product names (:func:`._cad_text.step_instance_products`); none
+    when the file cannot be read again (the reader then says why)."""
+    try:
+        return step_instance_products(path.read_bytes())
+    except OSError:
+        return {}
+
+
 def _load_with_cascadio(
     path: pathlib.Path, suffix: str, timeout_s: float, memory_limit_mb: float
 ) -> _RawScene:
@@ -226,6 +259,7 @@ def _load_with_cascadio(
     problem = sniff.check_iges(path) if is_iges else sniff.check_step(path, _step_vocabulary())
     if problem:
         raise _error(path, problem)
+    products = {} if is_iges else _step_products(path)
     glb, output = _loader_runner.run_job(
         {"op": "cascadio", "path": str(path.resolve()), "file_type": "iges" if is_iges else "step"},
         lambda out, output: (pathlib.Path(out).read_bytes(), output),
@@ -243,13 +277,17 @@ def _load_with_cascadio(
             f"OpenCASCADE found it damaged ({found}) and would read it with the shapes there "
             "missing; export it again from the CAD tool",
         )
+    rename = None
+    if not is_iges:
+        glb, paths = names.tokenised(glb, products)
+        rename = _assembly_renamer(paths)
     try:
         scene = trimesh.load_scene(io.BytesIO(glb), file_type="glb", process=False)
     except Exception as exc:
         problem = f"cascadio's tessellation could not be parsed: {_describe(exc)}"
         raise _error(path, problem) from exc
     raw = _RawScene(parts=[], backend=f"{f'cascadio {version}'.strip()} (in a child process)")
-    raw.parts = _scene_parts(scene, raw.notes)
+    raw.parts = _scene_parts(scene, raw.notes, rename)
     raw.declared_units, raw.unit_source = _UNITS_FIXED_BY_READER[suffix]
     return raw
 

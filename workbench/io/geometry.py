@@ -15,7 +15,8 @@ from collections.abc import Callable
 import numpy as np
 
 from workbench.io import _mesh_clean as clean
-from workbench.io.meshes import CLUSTER_CELL_M, LoadedMesh, MeshError, decimate, load_mesh
+from workbench.io.mesh_refs import load_reference
+from workbench.io.meshes import CLUSTER_CELL_M, LoadedMesh, MeshError, decimate
 
 __all__ = ["GeometryCache", "collision_geometry", "load_layout_geometry", "load_part_meshes",
            "quick_collision_copy"]
@@ -63,9 +64,9 @@ def load_part_meshes(layout, progress: Callable[[int, int, str], None] | None = 
     parts = layout.parts
     for i, part in enumerate(parts):
         ref = part.mesh
-        key = (ref.path, ref.units, np.asarray(ref.placement).tobytes())
+        key = (ref.path, ref.units, ref.split, np.asarray(ref.placement).tobytes())
         if key not in cache:
-            cache[key] = load_mesh(ref.path, units=ref.units, placement=ref.placement)
+            cache[key] = load_reference(ref)
         out[part.id] = _select(cache[key], part.node, part.id)
         if progress is not None:
             progress(i + 1, len(parts), f"loaded {part.name}")
@@ -120,8 +121,8 @@ class GeometryCache:
     read its CAD file again.
 
     :meth:`geometry` gives what :func:`load_layout_geometry` gives, but a part whose mesh
-    file, units and node are already cached under another placement is produced from the
-    cached vertices by the rigid transform ``new_placement @ inv(old_placement)``: a
+    file, units, split and node are already cached under another placement is produced from
+    the cached vertices by the rigid transform ``new_placement @ inv(old_placement)``: a
     dragged control, or a whole product moved, costs a matrix product per part instead of a
     file read (and, for a large part, a decimation). A file that changed on disk (its
     modification time or size) is read again. Vertices always come from the copy first
@@ -141,10 +142,10 @@ class GeometryCache:
     def __init__(self, collision_faces: int = COLLISION_FACES) -> None:
         self.collision_faces = int(collision_faces)
         self.reads = 0
-        # (path, units) -> (stamp, placement, LoadedMesh) as read
+        # (path, units, split) -> (stamp, placement, LoadedMesh) as read
         self._files: dict[tuple, tuple] = {}
-        # (path, units, node) -> (stamp, placement, vertices, faces) after selection and
-        # decimation
+        # (path, units, split, node) -> (stamp, placement, vertices, faces) after
+        # selection and decimation
         self._parts: dict[tuple, tuple] = {}
 
     def clear(self) -> None:
@@ -154,16 +155,16 @@ class GeometryCache:
 
     def _file(self, ref, stamp):
         """The file's parts as read, and the placement they were read with."""
-        key = (ref.path, ref.units)
+        key = (ref.path, ref.units, ref.split)
         hit = self._files.get(key)
         if hit is None or hit[0] != stamp or stamp is None:
             placement = np.array(ref.placement, dtype=float)
-            loaded = load_mesh(ref.path, units=ref.units, placement=placement)
+            loaded = load_reference(ref)
             self.reads += 1
             hit = (stamp, placement, loaded)
             self._files[key] = hit
             # Parts selected from an older copy of this file are stale.
-            for k in [k for k, v in self._parts.items() if k[:2] == key and v[0] != stamp]:
+            for k in [k for k, v in self._parts.items() if k[:3] == key and v[0] != stamp]:
                 del self._parts[k]
         return hit[1], hit[2]
 
@@ -185,7 +186,7 @@ class GeometryCache:
             if ref.path not in stamps:
                 stamps[ref.path] = _stamp(ref.path)
             stamp = stamps[ref.path]
-            key = (ref.path, ref.units, part.node)
+            key = (ref.path, ref.units, ref.split, part.node)
             hit = self._parts.get(key)
             if hit is None or hit[0] != stamp or stamp is None:
                 placement, loaded = self._file(ref, stamp)

@@ -39,9 +39,10 @@ Versions and migrations
     Every file carries ``format`` and ``version``. Older versions are upgraded on load by a
     chain of functions registered with :func:`migration` (napari's ``@migrator`` habit),
     one version step each; a newer version is refused with a message saying to upgrade the
-    workbench. Version 1 is the first, so there is no migration yet: the tests exercise the
-    machinery with a synthetic version 0 registered inside the test (they monkeypatch the
-    registry, ``_layout_migrations._MIGRATIONS``).
+    workbench. Version 2 added optional fields only (a mesh's ``split``, a left-hand
+    grasp's ``part``), so its migration from 1 only sets the version; the tests exercise the
+    machinery further with synthetic versions (they monkeypatch the registry,
+    ``_layout_migrations._MIGRATIONS``).
 
 Safety
     Only JSON is read (``json.loads``: no pickle, no eval, no object hooks that import), NaN

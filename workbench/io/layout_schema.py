@@ -42,6 +42,7 @@ from workbench.core.anthropometry import (
 from workbench.core.grasps import GRASP_MODES
 from workbench.core.primitives import PRIMITIVE_KINDS
 from workbench.core.scene import HANDS, MESH_UNITS, TASK_KINDS
+from workbench.io.mesh_formats import _SPLITS as MESH_SPLITS
 
 __all__ = [
     "ANGLE_LIMIT_DEG",
@@ -71,7 +72,7 @@ __all__ = [
 LAYOUT_FORMAT = "ergonomics-workbench-layout"
 SESSION_FORMAT = "ergonomics-workbench-session"
 #: The newest versions this workbench reads and the ones it writes.
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2
 SESSION_VERSION = 1
 
 _DRAFT = "https://json-schema.org/draft/2020-12/schema"
@@ -279,7 +280,16 @@ _DEFS: dict[str, Any] = {
                 **_NO_CONTROLS,
                 "description": "relative to this file's folder, with '/' separators",
             },
-            "units": {"enum": list(MESH_UNITS)},
+            "units": {
+                "enum": list(MESH_UNITS),
+                "description": "what the file's coordinates are in; for a STEP or IGES, the "
+                               "unit the file declares",
+            },
+            "split": {
+                "enum": list(MESH_SPLITS),
+                "description": "the parts: the file's nodes (auto), every separate body "
+                               "(components) or the whole file (none); default auto",
+            },
             "sha256": {
                 "type": ["string", "null"],
                 "pattern": "^[0-9a-f]{64}$",

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench.core.scene_items import MESH_UNITS_TO_M
+from workbench.core.scene_items import MESH_SPLITS, MESH_UNITS_TO_M
 
 #: Wall-clock limit for one load in a child process (s): STEP and IGES through cascadio,
 #: the pymeshlab formats. A 1.3M-face mesh loads in pymeshlab in about 5 s; the bundled
@@ -95,7 +95,7 @@ MESH_FORMATS: dict[str, MeshFormat] = {
 SUPPORTED_SUFFIXES: dict[str, str] = {suffix: f.backend for suffix, f in MESH_FORMATS.items()}
 
 
-_SPLITS = ("auto", "components", "none")
+_SPLITS = MESH_SPLITS  # the model's table (core.scene.MeshRef.split)
 
 
 #: Formats whose reader applies the file's own unit, and the unit it hands over then.

@@ -39,12 +39,15 @@ from __future__ import annotations
 import hashlib
 import os
 import pathlib
+from dataclasses import dataclass
 
 import numpy as np
 
 from workbench.core.transforms import check_transform
 from workbench.io import _mesh_clean as clean
+from workbench.io._cad_text import DeclaredUnit, iges_declared_unit, step_declared_units
 from workbench.io._mesh_backends import _LOADERS, _count, _RawPart, _RawScene
+from workbench.io._reading_order import reading_names, reading_order
 from workbench.io.mesh_formats import (
     _SPLITS,
     _UNITS_FIXED_BY_READER,
@@ -74,10 +77,12 @@ __all__ = [
     "MESH_FORMATS",
     "SUPPORTED_SUFFIXES",
     "UNITS_TO_M",
+    "CadUnits",
     "LoadedMesh",
     "MeshError",
     "MeshFormat",
     "MeshPart",
+    "cad_units",
     "canonical_units",
     "decimate",
     "file_sha256",
@@ -114,6 +119,113 @@ def _decide_units(path: pathlib.Path, raw: _RawScene, units: str | None) -> tupl
     if raw.declared_units and units != raw.declared_units:
         return units, f"as asked, although the file says {raw.declared_units} ({raw.unit_source})"
     return units, "as asked"
+
+
+@dataclass(frozen=True)
+class CadUnits:
+    """The unit a STEP or IGES file declares, and what a ``units`` given for it means
+    (:func:`cad_units`). OpenCASCADE reads such a file in the unit it declares and hands
+    the coordinates over in one of its own (metres for a STEP, millimetres for an IGES), so
+    a ``units`` can only say the file's unit, never choose another.
+
+    Attributes
+    ----------
+    verdict : {"agrees", "reader", "unread", "contradicts"}
+        ``units`` is None or names the unit the file declares; names the unit the reader
+        hands over in, which layouts had to say before the file's own unit was read (taken
+        as "the file's unit"); the file's unit could not be read (``units`` is taken,
+        unchecked); ``units`` names another unit than the file's.
+    declared : str
+        The file's unit as a person reads it (``millimetres (SI_UNIT(.MILLI.,.METRE.))``),
+        empty when it could not be read.
+    unit : str or None
+        The file's unit as ``units`` spells it (``"mm"``); None when the file declares one
+        no ``units`` names (a foot, or different units for different parts) or none.
+    handed_over : str
+        The unit the reader hands the coordinates over in.
+    fmt : str
+        ``"STEP"`` or ``"IGES"``.
+    """
+
+    verdict: str
+    declared: str
+    unit: str | None
+    handed_over: str
+    fmt: str
+
+    @property
+    def write(self) -> str:
+        """What a layout's ``units`` should say: the file's unit, or the reader's when no
+        ``units`` names the file's."""
+        return self.unit or self.handed_over
+
+
+def _declared_cad_units(path: pathlib.Path, suffix: str) -> tuple[DeclaredUnit, ...]:
+    if MESH_FORMATS[suffix].name == "IGES":
+        unit = iges_declared_unit(path)
+        return (unit,) if unit else ()
+    try:
+        return step_declared_units(path.read_bytes())
+    except OSError:  # the reader says why, in its own words
+        return ()
+
+
+def cad_units(path: os.PathLike | str, units: str | None = None) -> CadUnits | None:
+    """What ``units`` means for a STEP or IGES file, from the unit its text declares (the
+    ``SI_UNIT`` or ``CONVERSION_BASED_UNIT`` of a STEP's unit contexts, an IGES's Global
+    unit flag), without reading its geometry: ``workbench validate`` and the loader judge
+    a layout's units alike. None for a file of another format (by its suffix).
+
+    Raises
+    ------
+    ValueError
+        For a ``units`` that is no unit (:func:`canonical_units`).
+    """
+    path = pathlib.Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in _UNITS_FIXED_BY_READER:
+        return None
+    if units is not None:
+        units = canonical_units(units)
+    handed_over, _ = _UNITS_FIXED_BY_READER[suffix]
+    fmt = MESH_FORMATS[suffix].name
+    declared = _declared_cad_units(path, suffix)
+    if not declared:
+        return CadUnits("unread", "", None, handed_over, fmt)
+    unit = declared[0].name if len(declared) == 1 else None
+    text = " and ".join(d.describe() for d in declared)
+    if len(declared) > 1:
+        text += ", for different parts"
+    if units is None or units == unit:
+        verdict = "agrees"
+    elif units == handed_over:
+        verdict = "reader"
+    else:
+        verdict = "contradicts"
+    return CadUnits(verdict, text, unit, handed_over, fmt)
+
+
+def _cad_read_units(cad: CadUnits, units: str | None) -> tuple[str, str]:
+    """The unit a STEP's or IGES's coordinates are recorded in, and why, for the report."""
+    if cad.verdict == "unread":
+        return units or cad.handed_over, ("its unit could not be read from the file, so "
+                                          "OpenCASCADE's reading of it is taken")
+    if cad.verdict == "reader":
+        return units, (f"as asked, the unit OpenCASCADE hands a {cad.fmt} over in; the file "
+                       f"declares {cad.declared}")
+    if units is not None:
+        return units, f"as asked, and as the file declares: {cad.declared}"
+    return cad.write, f"the file declares {cad.declared}"
+
+
+def _cad_units_problem(cad: CadUnits, units: str) -> str:
+    """Why ``units`` cannot apply to a STEP or IGES whose own unit contradicts it."""
+    if cad.unit is None:
+        say = f"leave units out or say {cad.handed_over!r}, the unit OpenCASCADE hands it over in"
+    else:
+        say = f"leave units out or say {cad.unit!r}"
+    return (f"units={units!r} contradicts the file, which declares {cad.declared}: "
+            f"OpenCASCADE reads a {cad.fmt} in the unit it declares; {say}")
 
 
 def _clean_part(
@@ -239,19 +351,24 @@ def load_mesh(
         What the file's coordinates are in (``"mm"``, ``"cm"``, ``"m"``, ``"in"`` or a
         spelling like ``"millimeters"``). By default the unit the file or its format
         declares: metres for glTF (the specification), the 3MF ``unit`` attribute, the
-        COLLADA ``<unit>``; for STEP and IGES OpenCASCADE applies the file's unit itself
-        and ``units`` may only repeat what it hands over (``"m"`` for STEP, ``"mm"`` for
-        IGES). Formats without a unit (STL, OBJ, PLY, OFF, 3DS, VRML, X3D, OpenCTM) are
-        read as millimetres, the CAD default; scans such as the YCB objects are in metres
-        and need ``units="m"``.
+        COLLADA ``<unit>``. For STEP and IGES OpenCASCADE applies the unit the file
+        declares itself, so ``units`` may only say that unit (or, as layouts had to
+        before, the one OpenCASCADE hands over: ``"m"`` for STEP, ``"mm"`` for IGES);
+        another is refused (:func:`cad_units`). Formats without a unit (STL, OBJ, PLY,
+        OFF, 3DS, VRML, X3D, OpenCTM) are read as millimetres, the CAD default; scans
+        such as the YCB objects are in metres and need ``units="m"``.
     placement : (4, 4) float, optional
         Rigid product-frame placement in metres, applied after the unit conversion.
     split : {"auto", "components", "none"}
         ``"auto"``: a file with several scene-graph nodes (STEP assembly, glTF, 3MF
-        objects, OBJ objects, ASCII STL solids) gives one part per node, named after it;
-        a single-body file gives one part named after the file stem. ``"components"``:
-        the whole mesh split into connected components named ``<stem>_<i>``, in the
-        order of their first face. ``"none"``: one part named after the stem.
+        objects, OBJ objects, ASCII STL solids) gives one part per node, named after it
+        (a STEP's after its products, :mod:`workbench.io._assembly_names`); a single-body
+        file gives one part named after the file stem. ``"components"``:
+        the whole mesh split into its connected components (bodies), in reading order:
+        rows top to bottom, each left to right, in the mesh's main plane, named
+        ``<stem> 1``, ``<stem> 2``... when they make one row and ``<stem> row 2 #3``
+        otherwise (:mod:`workbench.io._reading_order`). ``"none"``: one part named after
+        the stem.
     timeout_s : float
         Wall-clock limit (s) for a reader run in a child process: cascadio for STEP and
         IGES, pymeshlab for 3DS, COLLADA, VRML, X3D and OpenCTM.
@@ -273,7 +390,8 @@ def load_mesh(
         refers to entities it never defines or that OpenCASCADE reads only in part, a
         crashed loader or one that ran past its time or memory limit, a missing backend
         (naming what to pip install), non-finite coordinates, a file without triangles,
-        or a bad argument. The message starts with the file and says what the problem is.
+        a STEP or IGES whose declared unit ``units`` contradicts (naming both), or a bad
+        argument. The message starts with the file and says what the problem is.
 
     Notes
     -----
@@ -297,23 +415,23 @@ def load_mesh(
         given = path.suffix or "(no suffix)"
         raise _error(path, f"unsupported file type {given!r}; supported: {known}")
     _check_readable(path)
-    if units is not None and suffix in _UNITS_FIXED_BY_READER:
-        # Checked before reading: a big STEP takes a while to tessellate.
-        fixed, source = _UNITS_FIXED_BY_READER[suffix]
-        if units != fixed:
-            raise _error(
-                path,
-                f"units={units!r} cannot apply: {source}, so its coordinates arrive in "
-                f"{fixed!r}; leave units=None",
-            )
+    cad = cad_units(path, units)  # before reading: a big STEP takes a while to tessellate
+    if cad is not None and cad.verdict == "contradicts":
+        raise _error(path, _cad_units_problem(cad, units))
 
     raw = _LOADERS[SUPPORTED_SUFFIXES[suffix]](path, suffix, timeout_s, memory_limit_mb)
     report = [f"read as {MESH_FORMATS[suffix].name} by {raw.backend}"]
     report += raw.notes
 
-    read_units, why = _decide_units(path, raw, units)
-    scale = UNITS_TO_M[read_units]
-    report.append(f"coordinates read in {read_units}: {why}; scaled by {scale:g} to metres")
+    if cad is not None:
+        read_units, why = _cad_read_units(cad, units)
+        scale = UNITS_TO_M[cad.handed_over]
+        report.append(f"coordinates in {read_units}: {why}; OpenCASCADE applied it and "
+                      f"handed them over in {cad.handed_over}, scaled by {scale:g} to metres")
+    else:
+        read_units, why = _decide_units(path, raw, units)
+        scale = UNITS_TO_M[read_units]
+        report.append(f"coordinates read in {read_units}: {why}; scaled by {scale:g} to metres")
 
     raw_parts = _scaled_parts(path, raw.parts, scale, read_units, suffix)
 
@@ -376,15 +494,20 @@ def load_mesh(
 
 
 def _split_components(part: MeshPart, stem: str) -> list[MeshPart]:
-    """One part per connected component, named ``<stem>_<i>`` in order of first face."""
+    """One part per connected component, in reading order and named by it
+    (:mod:`workbench.io._reading_order`: ``<stem> 3``, ``<stem> row 2 #3``)."""
     count, labels = clean.face_components(part.faces, len(part.vertices))
-    out = []
+    bodies = []
     for i in range(count):
         vertices, faces, _ = clean.remove_unreferenced_vertices(
             part.vertices, part.faces[labels == i]
         )
-        out.append(MeshPart(f"{stem}_{i}", vertices, faces, part.colour))
-    return out
+        bodies.append((vertices, faces))
+    order = reading_order(np.array([v.min(axis=0) for v, _ in bodies]),
+                          np.array([v.max(axis=0) for v, _ in bodies]))
+    names = reading_names(stem, order)
+    return [MeshPart(name, *bodies[i], part.colour)
+            for name, (i, _, _) in zip(names, order, strict=True)]
 
 
 def file_sha256(path: os.PathLike | str) -> str:

@@ -44,7 +44,8 @@ def _file_parts(loaded) -> list[tuple[str, np.ndarray, np.ndarray]]:
 class MeshCache:
     """The parts' meshes as VTK data, shared by a view and its offscreen clones.
 
-    With a loader, each file is read once, keyed by path, units and SHA-256 and asked for
+    With a loader, each file is read once, keyed by path, units, SHA-256 and how it is cut
+    into parts (``split``), and asked for
     *without* its placement: a part's placement is applied here, to the cached vertices, so
     that moving a control (a new placement at every step of a drag) never reads its file
     again. Only the latest placement of each part is kept (a drag leaves no trail of
@@ -65,7 +66,7 @@ class MeshCache:
 
     @staticmethod
     def _key(ref) -> tuple:
-        return (ref.path, ref.units, ref.sha256)
+        return (ref.path, ref.units, ref.sha256, ref.split)
 
     def _local_arrays(self, part) -> tuple[np.ndarray, np.ndarray]:
         """The part's node of its file (or all of it) in the file's own frame, metres."""

@@ -227,7 +227,8 @@ class DocumentController(QObject):
         meanwhile. Returns ``(ref, LoadedMesh or MeshError)`` pairs for the view: a file
         that fails is not read again on the GUI thread (a hung reader would cost its whole
         timeout twice, the second time frozen); the view shows its error."""
-        from workbench.io.meshes import MeshError, load_mesh
+        from workbench.io.mesh_refs import load_reference
+        from workbench.io.meshes import MeshError
 
         refs = self._mesh_refs(layout)
         if not refs:
@@ -237,7 +238,7 @@ class DocumentController(QObject):
             read = []
             for ref in refs:
                 try:
-                    read.append((ref, load_mesh(ref.path, units=ref.units)))
+                    read.append((ref, load_reference(ref, placed=False)))
                 except MeshError as exc:
                     read.append((ref, exc))
             return read

@@ -46,7 +46,8 @@ from vtkmodules.vtkRenderingCore import vtkRenderer
 
 from workbench.core.results_model import ResultsModel
 from workbench.core.scene import Layout
-from workbench.io.meshes import MeshError, load_mesh
+from workbench.io.mesh_refs import load_reference
+from workbench.io.meshes import MeshError
 from workbench.render.scene_view import MeshCache, MeshSource, Pick, SceneView, style_renderer
 from workbench.render.snapshot import window_rgb
 from workbench.ui._viewport_gestures import CLICK_SLOP_PX, MODES, ViewportGestures, _Drag, _xy
@@ -68,7 +69,7 @@ class MeshFiles:
     The render layer reads no files (``docs/architecture.md``); this callable is its
     ``mesh_loader`` (``render.scene_view.MeshSource``), behind the viewport's ``MeshCache``,
     which the report's offscreen pictures share: exporting a PDF reads no CAD file again.
-    Keyed by what makes a loaded file differ: path, units, SHA-256 and placement.
+    Keyed by what makes a loaded file differ: path, units, split, SHA-256 and placement.
     """
 
     def __init__(self) -> None:
@@ -77,7 +78,8 @@ class MeshFiles:
 
     @staticmethod
     def _key(ref) -> tuple:
-        return (ref.path, ref.units, ref.sha256, np.asarray(ref.placement).tobytes())
+        return (ref.path, ref.units, ref.split, ref.sha256,
+                np.asarray(ref.placement).tobytes())
 
     def remember(self, ref, loaded) -> None:
         """Keep a mesh that was read elsewhere (an import, in a worker thread) under its
@@ -88,7 +90,7 @@ class MeshFiles:
     def __call__(self, ref):
         key = self._key(ref)
         if key not in self._files:
-            self._files[key] = load_mesh(ref.path, units=ref.units, placement=ref.placement)
+            self._files[key] = load_reference(ref)
             self.reads += 1
         loaded = self._files[key]
         if isinstance(loaded, MeshError):

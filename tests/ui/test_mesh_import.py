@@ -1,0 +1,97 @@
+"""File > Import Meshes of one file of many controls: a file read as one part that holds
+several bodies is offered split into them, one part each, named in reading order; saved, the
+layout's mesh entry says ``"split": "components"``."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import trimesh
+from gui_helpers import ROOT
+from PySide6.QtWidgets import QMessageBox
+
+Buttons = QMessageBox.StandardButton
+
+
+def write_keys(path, rows):
+    """Key caps 18 x 18 x 8 mm on a desk, the first row farthest (+y), as one STL, the
+    last key first (the names must not follow the file's order)."""
+    caps = []
+    for r, n in enumerate(rows):
+        for k in range(n):
+            cap = trimesh.creation.box(extents=(18.0, 18.0, 8.0))
+            cap.apply_translation((k * 19.0, -r * 19.0, 4.0))
+            caps.append(cap)
+    trimesh.util.concatenate(caps[::-1]).export(path)
+    return path
+
+
+@pytest.fixture
+def keypad_stl(tmp_path):
+    return write_keys(tmp_path / "keypad.stl", (3, 2))
+
+
+def _answer(monkeypatch, message_boxes, button):
+    def ask(parent, title, text, *args, **kwargs):
+        message_boxes.append({"kind": "question", "title": title, "text": text})
+        return button
+
+    monkeypatch.setattr(QMessageBox, "question", ask)
+
+
+def _import(window, qtbot, paths, **kwargs):
+    with qtbot.waitSignal(window.undo_stack.indexChanged, timeout=120_000):
+        assert window.importer.import_meshes(paths, units="mm", **kwargs)
+
+
+def test_the_bodies_of_one_file_become_parts_when_the_user_says_so(
+        make_window, qtbot, monkeypatch, message_boxes, keypad_stl):
+    window = make_window()
+    _answer(monkeypatch, message_boxes, Buttons.Yes)
+    _import(window, qtbot, [keypad_stl])
+    asked = message_boxes.pop()
+    assert asked["title"] == "Separate bodies"
+    assert "keypad.stl holds 5 separate bodies" in asked["text"]
+    assert "keypad row 1 #1" in asked["text"]
+    assert [p.name for p in window.layout.parts] == [
+        "keypad row 1 #1", "keypad row 1 #2", "keypad row 1 #3",
+        "keypad row 2 #1", "keypad row 2 #2"]
+    assert {p.node for p in window.layout.parts} == {p.name for p in window.layout.parts}
+    assert {p.mesh.split for p in window.layout.parts} == {"components"}
+    assert not window.viewport.errors
+    window.undo_stack.undo()  # one undo step for the whole import
+    assert not window.layout.parts
+
+
+def test_one_part_when_the_user_says_no(make_window, qtbot, monkeypatch, message_boxes,
+                                        keypad_stl):
+    window = make_window()
+    _answer(monkeypatch, message_boxes, Buttons.No)
+    _import(window, qtbot, [keypad_stl])
+    assert message_boxes.pop()["title"] == "Separate bodies"
+    (part,) = window.layout.parts
+    assert (part.name, part.node, part.mesh.split) == ("keypad", None, "auto")
+
+
+def test_files_of_their_own_parts_or_one_body_are_not_asked(make_window, qtbot,
+                                                            message_boxes, tmp_path):
+    window = make_window()
+    one = write_keys(tmp_path / "one.stl", (1,))
+    _import(window, qtbot, [one, ROOT / "assets" / "table.glb"])
+    assert not message_boxes  # a single body; a glTF of five named nodes
+    assert [p.name for p in window.layout.parts][:1] == ["one"]
+
+
+def test_a_split_chosen_up_front_is_not_asked(make_window, qtbot, message_boxes, keypad_stl,
+                                              tmp_path):
+    from workbench.io.layout_file import save_layout
+
+    window = make_window()
+    _import(window, qtbot, [keypad_stl], split="components")
+    assert not message_boxes
+    assert len(window.layout.parts) == 5
+    path = tmp_path / "keys.json"
+    save_layout(window.layout, path)
+    (entry,) = json.loads(path.read_text())["meshes"]
+    assert entry["split"] == "components" and entry["units"] == "mm"
