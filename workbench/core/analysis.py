@@ -97,8 +97,9 @@ def analyze(layout: Layout, geometry: dict | None = None,
     # each of her postures moot, and every cell of hers says so.
     if progress is not None:
         progress(0, len(points) * len(manikins), "checking where the manikins are")
-    placements = check_placements(manikins, world, settings,
-                                  {part.id: part.name for part in layout.parts})
+    names = {part.id: part.name for part in layout.parts}
+    tagged = {p.part for p in layout.points if p.part is not None}
+    placements = check_placements(manikins, world, settings, names)
     # Group the solves by arm (manikin, side, grasp mode and size): one solve_many each.
     jobs: dict[tuple, list] = {}
     arms: dict[tuple, Arm] = {}
@@ -148,7 +149,7 @@ def analyze(layout: Layout, geometry: dict | None = None,
                     continue
                 arm, sol, target = solved[(mi, pi, side)]
                 hands.append(judge(p, m, side, arm, sol, target, world, volumes[mi],
-                                    settings))
+                                    settings, names=names, tagged=tagged))
             cells.append(cell_result(p, m, hands, unsolved, mi, pi,
                                      placements[m.id].cell_findings))
             done += 1

@@ -29,6 +29,7 @@ from workbench.core.checks import (
     upper_arm_finding,
 )
 from workbench.core.collision import Clearance
+from workbench.core.fingers import finger_finding
 from workbench.core.freedom import FLEX
 from workbench.core.kinematics import forward_many
 from workbench.core.motion import moving_sides
@@ -98,12 +99,14 @@ def _hand_rotation(arm: Arm, sol: Solution) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volumes,
            settings: Settings, max_checks: int | None = None,
-           follow_task: bool = True) -> HandResult:
+           follow_task: bool = True, names=None, tagged=()) -> HandResult:
     """Reach, joint limits, RULA and collisions of one hand's posture. ``max_checks``: the
     collision-free search's budget (``None``: :func:`_resolve`'s own, as ``analyze`` uses;
     a live drag may give less, and a search cut short says so in its reason).
     ``follow_task``: follow the point's task as a motion (as ``analyze`` does); a drag may
-    leave it to the analysis that follows it.
+    leave it to the analysis that follows it. ``names``: part id -> the name a person gave
+    it, for the reasons; ``tagged``: the parts the layout's points are on (the controls a
+    pressing finger must keep out of).
 
     Where the natural posture collides and a collision-free one exists within the arm's and
     the hand's freedom, that one is the hand's posture (judged, reported and drawn: what
@@ -142,6 +145,10 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
                 upper_arm_finding(sol.elbow, settings), rula_finding(rula, settings)]
     if clearance is not None:
         findings.append(_collision_finding(clearance, resolved, natural, settings))
+        if point.grasp(side).grasp_mode == "fingertip_push":
+            findings.append(finger_finding(world, arm, sol, wrist, s2w[:3, :3]
+                                           @ _hand_rotation(arm, sol), point.held_parts(side),
+                                           tagged, names))
     motion = None
     if follow_task and point.task is not None and side in moving_sides(point):
         motion, finding = judge_motion(point, manikin, side, arm, sol, target, world,

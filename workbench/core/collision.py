@@ -184,6 +184,11 @@ class CollisionWorld:
         t = self._transforms.get(part_id)
         return np.eye(4) if t is None else t.copy()
 
+    def part_box(self, part_id: str) -> tuple[np.ndarray, np.ndarray]:
+        """The part's axis-aligned bounding box ``(lo, hi)`` where it is now (metres)."""
+        i = self._ids.index(part_id)
+        return self._lo[i].copy(), self._hi[i].copy()
+
     def move_part(self, part_id: str, transform) -> None:
         """Place a part by a rigid transform of the vertices it was built with.
 
@@ -418,6 +423,17 @@ class CollisionWorld:
         centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
         size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
         self._box_clearance("hand", centre, hand_rotation, size, contact, best, hits)
+        return Clearance(best[0], best[1], best[2], tuple(hits))
+
+    def capsules_clearance(self, capsules, exclude=(), far_m: float = 0.02) -> Clearance:
+        """Clearance of some capsules ``(name, p0, p1, radius)`` (product frame, metres) to
+        the parts but ``exclude``: a pressing finger (``workbench.core.fingers``)."""
+        best = [far_m, None, None]
+        hits: list[SegmentHit] = []
+        for name, p0, p1, radius in capsules:
+            self._capsule_clearance(name, np.asarray(p0, dtype=float),
+                                    np.asarray(p1, dtype=float), float(radius),
+                                    tuple(exclude), best, hits)
         return Clearance(best[0], best[1], best[2], tuple(hits))
 
     def body_clearance(self, segments, far_m: float = 0.1) -> Clearance:

@@ -122,6 +122,7 @@ class LiveCell:
         self._volumes = ArmVolumes.from_anthropometry(self._manikin.anthropometry)
         self._floor_z = floor_height(manikins)
         self._names = {p.id: p.name for p in self._layout.parts}
+        self._tagged = {p.part for p in self._layout.points if p.part is not None}
         self._placement = self._judge_placement()
         self._translation = np.zeros(3)
         self._point = self._point0
@@ -175,7 +176,8 @@ class LiveCell:
             arm, sol, target = solve_one(self._arms[key], targets, settings)
             hands.append(judge(point, m, side, arm, sol, target, self._world, self._volumes,
                                 settings, max_checks=self._max_checks,
-                                follow_task=self._follow_tasks))
+                                follow_task=self._follow_tasks, names=self._names,
+                                tagged=self._tagged))
         return cell_result(point, m, hands, unsolved, mi, 0, self._placement).to_dict()
 
     # -- what the drag has moved ------------------------------------------------------------

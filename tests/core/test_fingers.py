@@ -1,0 +1,87 @@
+"""The pressing finger: its geometry is the grasp model's, and it finds a key grid too
+dense for a fingertip while it lets a plate or a sparse grid be."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from workbench.core import anthropometry as anthro
+from workbench.core import grasps
+from workbench.core.analysis import analyze
+from workbench.core.fingers import pressing_finger
+from workbench.core.primitives import PushPoint
+from workbench.core.scene import InteractionPoint, Layout, ManikinPlacement, MeshRef, Part
+
+KEY, KEY_HEIGHT = 0.012, 0.008
+TOP = 1.00  # the keypad's plate, a desk at standing height
+CENTRE = np.array([0.15, 0.35, TOP])
+
+
+def test_the_fingertip_meets_the_button_where_the_grasp_model_presses():
+    """The fingertip capsule's surface, along the push (knuckle through the pulp), is the
+    push's grasp origin: the finger checked is the finger the posture is solved for."""
+    a = anthro.preset("50M")
+    caps = pressing_finger(a.hand_length_m, a.hand_breadth_m)
+    (_, mcp, _, _), (_, tip_base, pulp, rho) = caps[0], caps[2]
+    push = (pulp - mcp) / np.linalg.norm(pulp - mcp)
+    h2g = grasps.hand2grasp("fingertip_push", 0.0, a.hand_length_m, a.hand_breadth_m)
+    np.testing.assert_allclose(pulp + rho * push, h2g[:3, 3], atol=1e-12)
+    np.testing.assert_allclose(h2g[:3, 0], push, atol=1e-12)  # the push direction
+    # The index is as long as the grasp model's phalanges, and as thick as its pulp at the tip
+    lengths = [np.linalg.norm(p1 - p0) for _, p0, p1, _ in caps]
+    hl = a.hand_length_m
+    assert lengths[0] == pytest.approx(grasps.INDEX_PHALANGES_HL[0] * hl)
+    assert lengths[1] == pytest.approx(grasps.INDEX_PHALANGES_HL[1] * hl)
+    assert rho == pytest.approx(0.5 * grasps.INDEX_DISTAL_THICKNESS_HB * a.hand_breadth_m)
+    # Curled, the finger turns about its knuckle: the knuckle stays, the tip moves.
+    curled = pressing_finger(a.hand_length_m, a.hand_breadth_m, np.radians(-30.0))
+    np.testing.assert_allclose(curled[0][1], mcp)
+    assert np.linalg.norm(curled[2][2] - pulp) > 0.02
+
+
+def _keypad(pitch: float, taller: float = 0.0):
+    """Nine keys (12 mm square, 8 mm tall, the eight around the middle ``taller``) on a
+    plate, the middle one pressed from above."""
+    parts, geometry = [Part("plate", "Plate", MeshRef("pad.stl"))], {}
+    plate = trimesh.creation.box((0.3, 0.3, 0.01))
+    plate.apply_translation(CENTRE - [0.0, 0.0, 0.005])
+    geometry["plate"] = (plate.vertices, plate.faces)
+    for i in (-1, 0, 1):
+        for j in (-1, 0, 1):
+            height = KEY_HEIGHT + (0.0 if i == j == 0 else taller)
+            key = trimesh.creation.box((KEY, KEY, height))
+            key.apply_translation(CENTRE + [i * pitch, j * pitch, height / 2])
+            pid = f"key_{i + 1}{j + 1}"
+            parts.append(Part(pid, f"Key {i + 2},{j + 2}", MeshRef("pad.stl")))
+            geometry[pid] = (key.vertices, key.faces)
+    point = InteractionPoint("press", "Press the middle key",
+                             PushPoint(CENTRE + [0.0, 0.0, KEY_HEIGHT], (0.0, 0.0, 1.0)),
+                             "fingertip_push", "right", part="key_11")
+    man = ManikinPlacement("50M", anthro.preset("50M"))
+    return Layout("keypad", parts=parts, points=[point], manikins=[man]), geometry
+
+
+def _finger(pitch: float, taller: float = 0.0):
+    layout, geometry = _keypad(pitch, taller)
+    hand = analyze(layout, geometry).cell("press", "50M").hands[0]
+    return next(f for f in hand.findings if f.code == "finger")
+
+
+def test_a_key_sunk_among_taller_ones_is_a_warning_flush_or_sparse_ones_are_not():
+    """The middle key 20 mm below its neighbours, 2 mm from them: a well 16 mm wide that
+    the 15 mm fingertip (0.1755 hand breadths) could reach, but not the 17 mm middle
+    phalanx (0.198) behind it, whose joint is 19 mm (0.097 hand lengths) from the tip: it
+    goes into a neighbour, named by its name. Flush with them, the round fingertip presses
+    the middle key without touching the others (it spans 15 of the 16 mm); 40 mm apart and
+    sunk, they are out of the finger's way. The plate the keys stand on never counts."""
+    sunk = _finger(KEY + 0.002, taller=0.020)
+    assert sunk.severity == "warning"
+    assert "beside the control: a press may catch it" in sunk.reason
+    assert "Key" in sunk.reason and "Plate" not in sunk.reason
+    assert {h["segment"] for h in sunk.figures["hits"]} >= {"index finger's middle"}
+    flush = _finger(KEY + 0.002)
+    assert flush.severity == "ok", flush.reason
+    sparse = _finger(0.040, taller=0.020)
+    assert sparse.severity == "ok", sparse.reason
