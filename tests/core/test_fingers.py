@@ -24,7 +24,7 @@ def test_the_fingertip_meets_the_button_where_the_grasp_model_presses():
     push's grasp origin: the finger checked is the finger the posture is solved for."""
     a = anthro.preset("50M")
     caps = pressing_finger(a.hand_length_m, a.hand_breadth_m)
-    (_, mcp, _, _), (_, tip_base, pulp, rho) = caps[0], caps[2]
+    (_, mcp, _, _), (_, _, pulp, rho) = caps[0], caps[2]
     push = (pulp - mcp) / np.linalg.norm(pulp - mcp)
     h2g = grasps.hand2grasp("fingertip_push", 0.0, a.hand_length_m, a.hand_breadth_m)
     np.testing.assert_allclose(pulp + rho * push, h2g[:3, 3], atol=1e-12)
@@ -46,18 +46,19 @@ def _keypad(pitch: float, taller: float = 0.0):
     plate, the middle one pressed from above."""
     parts, geometry = [Part("plate", "Plate", MeshRef("pad.stl"))], {}
     plate = trimesh.creation.box((0.3, 0.3, 0.01))
-    plate.apply_translation(CENTRE - [0.0, 0.0, 0.005])
+    plate.apply_translation(CENTRE - np.array([0.0, 0.0, 0.005]))
     geometry["plate"] = (plate.vertices, plate.faces)
     for i in (-1, 0, 1):
         for j in (-1, 0, 1):
             height = KEY_HEIGHT + (0.0 if i == j == 0 else taller)
             key = trimesh.creation.box((KEY, KEY, height))
-            key.apply_translation(CENTRE + [i * pitch, j * pitch, height / 2])
+            key.apply_translation(CENTRE + np.array([i * pitch, j * pitch, height / 2]))
             pid = f"key_{i + 1}{j + 1}"
             parts.append(Part(pid, f"Key {i + 2},{j + 2}", MeshRef("pad.stl")))
             geometry[pid] = (key.vertices, key.faces)
     point = InteractionPoint("press", "Press the middle key",
-                             PushPoint(CENTRE + [0.0, 0.0, KEY_HEIGHT], (0.0, 0.0, 1.0)),
+                             PushPoint(CENTRE + np.array([0.0, 0.0, KEY_HEIGHT]),
+                                       (0.0, 0.0, 1.0)),
                              "fingertip_push", "right", part="key_11")
     man = ManikinPlacement("50M", anthro.preset("50M"))
     return Layout("keypad", parts=parts, points=[point], manikins=[man]), geometry

@@ -83,3 +83,30 @@ def test_a_drag_holds_the_reanalysis_until_it_ends(analysis, qtbot, results):
     with qtbot.waitSignal(analysis.results_shown, timeout=TIMEOUT_MS):
         analysis.release()
     assert not analysis.results.any_stale
+
+
+def test_a_point_its_part_left_behind_is_said_after_the_run(messages, qtbot, tmp_path):
+    """The bottle moved 200 mm along the table in the file, its points left where they
+    were: the status bar names them after the run (as ``workbench analyze`` warns)."""
+    import json
+
+    sample = OPERATION_PANEL.parent / "bottle_cap.json"
+    doc = json.loads(sample.read_text())
+    for mesh in doc["meshes"]:
+        mesh["path"] = str((sample.parent / mesh["path"]).resolve())
+        if mesh["id"] == "bottle_with_cap":
+            mesh["placement"]["position_mm"][0] += 200
+    moved = tmp_path / "moved.json"
+    moved.write_text(json.dumps(doc))
+    results = ResultsModel(load_layout(moved))
+    controller = AnalysisController(
+        results, messages, QSettings(), layout_file=lambda: str(moved),
+        progress=QProgressBar(), summary=QLabel(), auto=False)
+    try:
+        with qtbot.waitSignal(controller.results_shown, timeout=TIMEOUT_MS):
+            controller.run()
+        status = messages.current_status()
+        assert "lies 184 mm from its part 'Cap'" in status
+        assert "lies 165 mm from its part 'Bottle'" in status
+    finally:
+        controller.shutdown()

@@ -81,12 +81,9 @@ def _analyze_and_write(args):
                 geometry = collision_geometry(meshes)
         except MeshError as exc:
             raise UsageError(str(exc)) from None
-    if geometry:
-        from workbench.core.placement import points_off_their_parts
-
-        for note in points_off_their_parts(layout, geometry):
-            print(f"workbench: warning: {note}", file=sys.stderr)
     result = analyze(layout, geometry, manikins, progress=bar, layout_file=str(args.file))
+    for note in result.notes:
+        print(f"workbench: warning: {note}", file=sys.stderr)
     results = result.to_dict()
     written = []
     if args.json:

@@ -23,7 +23,7 @@ from workbench.core.arm import Arm
 from workbench.core.cell import candidates, cell_result, hand_sides, judge, posture_key
 from workbench.core.checks import DEFAULT_SETTINGS, SEVERITIES, Settings
 from workbench.core.collision import ArmVolumes, CollisionWorld
-from workbench.core.placement import check_placements
+from workbench.core.placement import check_placements, points_off_their_parts
 from workbench.core.posture import solve_many
 from workbench.core.results import (
     RESULTS_FORMAT,
@@ -98,6 +98,8 @@ def analyze(layout: Layout, geometry: dict | None = None,
     if progress is not None:
         progress(0, len(points) * len(manikins), "checking where the manikins are")
     names = {part.id: part.name for part in layout.parts}
+    notes = () if world is None else tuple(points_off_their_parts(
+        layout, {pid: world.part_box(pid) for pid in world.part_ids}))
     tagged = {p.part for p in layout.points if p.part is not None}
     placements = check_placements(manikins, world, settings, names)
     # Group the solves by arm (manikin, side, grasp mode and size): one solve_many each.
@@ -161,7 +163,7 @@ def analyze(layout: Layout, geometry: dict | None = None,
         created=datetime.now(UTC).replace(microsecond=0).isoformat(),
         settings=settings, manikins=manikins, points=points, cells=tuple(cells),
         timings_s={"collision_world": round(t_world, 4), "solve": round(t_solve, 4),
-                   "total": round(t_total, 4)}, placements=placements)
+                   "total": round(t_total, 4)}, placements=placements, notes=notes)
 
 
 # ---------------------------------------------------------------------------------------

@@ -197,14 +197,14 @@ def body_extent(segments) -> tuple[np.ndarray, np.ndarray]:
 POINT_OFF_PART_M = 0.01
 
 
-def points_off_their_parts(layout, geometry: Mapping[str, tuple]) -> list[str]:
+def points_off_their_parts(layout, boxes: Mapping[str, tuple]) -> list[str]:
     """The controls that lie away from the part they are tagged on: what a mesh moved in
     the layout file (or replaced by a revised CAD file) leaves behind, silently otherwise.
 
-    ``geometry``: part id -> ``(vertices (n, 3) metres, faces)`` in the product frame, as
-    the analysis takes it. A point whose primitive's centre (a push point's position) lies
-    more than :data:`POINT_OFF_PART_M` outside its part's bounding box is named, with the
-    distance and the part's name, in a sentence for a person.
+    ``boxes``: part id -> its bounding box ``(lo (3,), hi (3,))`` in the product frame,
+    metres (``CollisionWorld.part_box``). A point whose primitive's centre (a push point's
+    position) lies more than :data:`POINT_OFF_PART_M` outside its part's box is named, with
+    the distance and the part's name, in a sentence for a person.
     """
     out = []
     for point in layout.points:
@@ -212,13 +212,12 @@ def points_off_their_parts(layout, geometry: Mapping[str, tuple]) -> list[str]:
         if point.left is not None and point.left.part is not None:
             pairs.append((point.left.part, point.left.primitive))
         for pid, primitive in pairs:
-            if pid is None or pid not in geometry or len(geometry[pid][0]) == 0:
+            if pid is None or pid not in boxes:
                 continue
-            v = np.asarray(geometry[pid][0], dtype=float)
+            lo, hi = (np.asarray(b, dtype=float) for b in boxes[pid])
             centre = np.asarray(getattr(primitive, "centre", getattr(primitive, "position",
                                                                      None)), dtype=float)
-            gap = np.maximum(np.maximum(v.min(0) - centre, centre - v.max(0)), 0.0)
-            off = float(np.linalg.norm(gap))
+            off = float(np.linalg.norm(np.maximum(np.maximum(lo - centre, centre - hi), 0.0)))
             if off > POINT_OFF_PART_M:
                 label = point.label or point.id
                 out.append(f"point {label!r} lies {off * 1000:.0f} mm from its part "

@@ -233,6 +233,9 @@ class AnalysisResult:
     timings_s: dict = field(default_factory=dict)
     #: manikin id -> ``core.placement.PlacementCheck``: her body and seat, judged.
     placements: dict = field(default_factory=dict)
+    #: What the run noticed about the layout itself, for people (a point left behind by
+    #: its part's mesh: ``core.placement.points_off_their_parts``).
+    notes: tuple[str, ...] = ()
 
     def cell(self, point: str, manikin: str) -> CellResult:
         for c in self.cells:
@@ -258,6 +261,7 @@ class AnalysisResult:
             "summary": self.summary,
             "cells": [c.to_dict() for c in self.cells],
             "placements": {mid: check.to_dict() for mid, check in self.placements.items()},
+            "notes": list(self.notes),
         }
 
 

@@ -212,10 +212,13 @@ class AnalysisController(QObject):
         self.show_results(results, analysed)
         self.schedule()  # edits made while it ran
         s = self.results.summary() or {}
+        notes = list(results.get("notes") or ())
         self.messages.status(
             f"analysed {len(results.get('cells', []))} cells in {seconds:.1f} s: "
             f"{s.get('ok', 0)} ok, {s.get('warning', 0)} warnings, "
-            f"{s.get('problem', 0)} problems", 15000)
+            f"{s.get('problem', 0)} problems" + "".join(f"; {n}" for n in notes), 15000)
+        for note in notes:
+            log.warning("%s", note)
 
     def _on_failed(self, title: str, message: str) -> None:
         self._ended()
