@@ -136,7 +136,7 @@ def test_a_collision_and_the_posture_that_clears_it():
                                grasp_world, atol=1e-9)
     np.testing.assert_allclose(grasp_world[1:], [0.40, 1.05], atol=1e-6)
     assert 0.0 <= grasp_world[0] <= 0.25
-    assert hit.to_dict()["natural"]["clearance"]["parts_hit"] == ["fin"]
+    assert "fin" in hit.to_dict()["natural"]["clearance"]["parts_hit"]
 
 
 def test_no_collision_free_posture_is_said_so():

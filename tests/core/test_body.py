@@ -293,3 +293,74 @@ def test_a_part_moved_at_the_peoples_feet_makes_their_placement_stale():
     layout.replace_part(dataclasses.replace(part, mesh=dataclasses.replace(
         part.mesh, placement=placement)))
     assert model.to_recompute()[0] == ("button",)
+
+
+def test_the_arm_keeps_out_of_its_own_body_but_may_rest_on_it():
+    """The person's own trunk, head and thighs joined to the product's world: an arm
+    through them (beyond what soft tissue gives) collides, an arm resting on them does not,
+    is no clearance warning, and the palm never counts them."""
+    from workbench.core.collision import ArmVolumes
+    from workbench.core.placement import OWN_BODY_TOLERANCE_M, own_body
+
+    man = ManikinPlacement("50M", anthro.preset("50M"))
+    chest = by_name(placed_body(man))["chest"]
+    wall = box((0.4, 0.02, 0.4), (0.0, 1.5, 1.2))  # the product, far away
+    world = CollisionWorld({"wall": wall}).joined(CollisionWorld(own_body(man)))
+    assert world.own_parts == {f"the body's {n}" for n in
+                               ("head", "chest", "abdomen", "pelvis", "right thigh",
+                                "left thigh")}
+    volumes = ArmVolumes.from_anthropometry(man.anthropometry)
+    r = volumes.forearm_radius
+    front = float(chest.centre[1] + chest.extent[1])
+    z = float(chest.centre[2])
+    shoulder = man.shoulder2world("right")[:3, 3]
+    elbow = np.array([0.15, 0.05, z - 0.25])
+    hand = np.eye(3)
+    # A forearm across the chest, pressed 10 mm into it (within soft tissue): no collision,
+    # no warning; 40 mm into it: a collision with the body's chest.
+    for depth, hits in ((0.010, False), (0.040, True)):
+        y = front + r - depth
+        wrist = np.array([-0.15, y, z])
+        elbow_here = np.array([0.15, y, z])
+        c = world.arm_clearance(shoulder, elbow_here, wrist, hand, volumes)
+        assert c.collides == hits, (depth, c)
+        if hits:
+            assert "the body's chest" in c.parts_hit
+            assert c.hits[0].depth_m == pytest.approx(depth - OWN_BODY_TOLERANCE_M, abs=1e-3)
+        else:
+            assert c.nearest_part in (None, "wall")  # no warning from her own chest
+    # The palm inside the chest is not a collision (the hand works on the body freely).
+    inside = np.array([0.0, float(chest.centre[1]), z])
+    assert not world.hand_collides(inside, hand, volumes)
+    assert not CollisionWorld({"wall": wall}).arm_collides(shoulder, elbow, inside, hand,
+                                                           volumes)
+
+
+@pytest.mark.slow
+def test_no_posture_of_the_seated_console_passes_through_the_body():
+    """The slower path: every reported posture of the sample console, its upper arm and
+    forearm sampled along their axes, against the analytic distance to the trunk and thighs
+    (not the meshes the analysis used): none deeper than soft tissue gives."""
+    from workbench.core.collision import ArmVolumes
+    from workbench.core.placement import OWN_BODY_TOLERANCE_M
+    from workbench.io.geometry import load_layout_geometry
+    from workbench.io.layout_file import load_layout
+
+    layout = load_layout(Path(__file__).resolve().parents[2] / "layouts"
+                         / "seated_console.json")
+    result = analyze(layout, load_layout_geometry(layout))
+    t = np.linspace(0.0, 1.0, 25)[:, None]
+    for cell in result.cells:
+        m = layout.manikin(cell.manikin)
+        trunk = [s for s in placed_body(m, 0.0) if s.name in
+                 ("chest", "abdomen", "pelvis", "right thigh", "left thigh")]
+        vol = ArmVolumes.from_anthropometry(m.anthropometry)
+        for h in cell.hands:
+            for (a, b), radius in (((h.shoulder, h.elbow), vol.upper_arm_radius),
+                                   ((h.elbow, h.wrist), vol.forearm_radius)):
+                pts = a + t * (b - a)
+                if np.linalg.norm(pts[0] - h.shoulder) < 1e-9:
+                    pts = pts[4:]  # the shoulder joint itself is where the arm starts
+                depth = max(float(-(s.signed_distance(pts) - radius).min()) for s in trunk)
+                assert depth <= OWN_BODY_TOLERANCE_M + 0.002, (cell.point, cell.manikin,
+                                                               h.hand, depth)

@@ -23,7 +23,7 @@ from workbench.core.arm import Arm
 from workbench.core.cell import candidates, cell_result, hand_sides, judge, posture_key
 from workbench.core.checks import DEFAULT_SETTINGS, SEVERITIES, Settings
 from workbench.core.collision import ArmVolumes, CollisionWorld
-from workbench.core.placement import check_placements, points_off_their_parts
+from workbench.core.placement import check_placements, points_off_their_parts, with_own_body
 from workbench.core.posture import solve_many
 from workbench.core.results import (
     RESULTS_FORMAT,
@@ -140,6 +140,8 @@ def analyze(layout: Layout, geometry: dict | None = None,
     t_solve = time.perf_counter() - t0 - t_world
     volumes = {mi: ArmVolumes.from_anthropometry(m.anthropometry)
                for mi, m in enumerate(manikins)}
+    # Each manikin's own trunk, head and thighs, obstacles for her arms (built once each).
+    bodies = {mi: with_own_body(world, m, manikins) for mi, m in enumerate(manikins)}
     cells = []
     total = len(points) * len(manikins)
     done = 0
@@ -150,7 +152,7 @@ def analyze(layout: Layout, geometry: dict | None = None,
                 if (mi, pi, side) in unsolved:
                     continue
                 arm, sol, target = solved[(mi, pi, side)]
-                hands.append(judge(p, m, side, arm, sol, target, world, volumes[mi],
+                hands.append(judge(p, m, side, arm, sol, target, bodies.get(mi), volumes[mi],
                                     settings, names=names, tagged=tagged))
             cells.append(cell_result(p, m, hands, unsolved, mi, pi,
                                      placements[m.id].cell_findings))

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from functools import lru_cache
 
 import numpy as np
 
@@ -38,6 +39,7 @@ __all__ = [
     "body_segments",
     "floor_height",
     "seat",
+    "unit_sphere",
 ]
 
 #: ESTIMATE (docs/sources.md, Body): the head's height from chin to vertex as a multiple of
@@ -149,6 +151,15 @@ class BodySegment:
         """(3,) half size of its axis-aligned bounding box."""
         return np.abs(self.rotation) @ self.half_core + self.radius
 
+    def mesh(self, shrink_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """The segment's surface as a triangle mesh ``(vertices (n, 3), faces (m, 3))``,
+        its radius less ``shrink_m`` (what is drawn, and the arm's obstacle: see
+        ``core.placement.own_body``). A unit sphere's points pushed out by the core's half
+        extent on their side: the flat faces stay flat."""
+        v, f = unit_sphere()
+        local = (self.radius - shrink_m) * v + np.sign(np.round(v, 12)) * self.half_core
+        return local @ self.rotation.T + self.centre, f
+
     def signed_distance(self, points) -> np.ndarray:
         """(n,) distance of each point from the surface, negative inside (the analytic
         swept-sphere distance: the box's distance less the radius)."""
@@ -157,6 +168,30 @@ class BodySegment:
         outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
         inside = np.minimum(q.max(axis=1), 0.0)
         return outside + inside - self.radius
+
+
+@lru_cache(maxsize=4)
+def unit_sphere(around: int = 48, down: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """A UV sphere with rings on the three coordinate planes (so that a swept box's flat
+    faces are flat): ``around`` and ``down`` multiples of 4 and 2. Read-only arrays."""
+    phi = np.linspace(0.0, np.pi, down + 1)[1:-1]
+    theta = np.linspace(0.0, 2.0 * np.pi, around, endpoint=False)
+    ring = np.stack([np.outer(np.sin(phi), np.cos(theta)), np.outer(np.sin(phi),
+                     np.sin(theta)), np.repeat(np.cos(phi)[:, None], around, 1)], axis=-1)
+    v = np.vstack([[0.0, 0.0, 1.0], ring.reshape(-1, 3), [0.0, 0.0, -1.0]])
+    k = np.arange(around)
+    kn = (k + 1) % around
+    faces = [np.column_stack([np.zeros(around, int), 1 + k, 1 + kn])]
+    for i in range(len(phi) - 1):
+        a, b = 1 + i * around, 1 + (i + 1) * around
+        faces.append(np.column_stack([a + k, b + k, b + kn]))
+        faces.append(np.column_stack([a + k, b + kn, a + kn]))
+    last, bottom = 1 + (len(phi) - 1) * around, len(v) - 1
+    faces.append(np.column_stack([last + k, np.full(around, bottom), last + kn]))
+    f = np.concatenate(faces)
+    for arr in (v, f):
+        arr.setflags(write=False)
+    return v, f
 
 
 def _capsule(name: str, p0, p1, radius: float) -> BodySegment:

@@ -151,10 +151,14 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
                                            tagged, names))
     motion = None
     if follow_task and point.task is not None and side in moving_sides(point):
-        motion, finding = judge_motion(point, manikin, side, arm, sol, target, world,
+        # The motion is judged against the product alone: it follows the control without
+        # searching for a clear way, so an elbow it carried into the body would be flagged
+        # where a person simply moves it out (docs/results-format.md, task).
+        product = None if world is None else world.without(world.own_parts)
+        motion, finding = judge_motion(point, manikin, side, arm, sol, target, product,
                                        volumes, settings,
-                                       _take_afresh(point, manikin, side, arm, world, volumes,
-                                                    settings))
+                                       _take_afresh(point, manikin, side, arm, product,
+                                                    volumes, settings))
         if finding is not None:
             findings.append(finding)
     return HandResult(side, arm, sol, shoulder, elbow, wrist, grasp, rula, clearance, resolved,

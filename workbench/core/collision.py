@@ -272,6 +272,31 @@ class CollisionWorld:
 
     _among: frozenset[str] | None = None
 
+    #: Parts that are the person's own body (:meth:`joined`): obstacles for the arm's
+    #: capsules (they are shrunk by what soft tissue gives), never for the palm, and no
+    #: clearance warning near them (an arm rests on the trunk).
+    _own: frozenset[str] = frozenset()
+
+    @property
+    def own_parts(self) -> frozenset[str]:
+        """The parts that are the person's own body (:meth:`joined`)."""
+        return self._own
+
+    def joined(self, body: CollisionWorld) -> CollisionWorld:
+        """A view of this world with the parts of ``body`` added as the person's own body
+        (``core.placement.own_body``): the same BVHs, no copy, so a manikin's body world is
+        built once and joined to the product's for each of her postures."""
+        view = copy.copy(self)
+        for name in ("_objects", "_boxes", "_vertices", "_transforms"):
+            setattr(view, name, {**getattr(self, name), **getattr(body, name)})
+        view._ids = (*self._ids, *body._ids)
+        view._lo = np.vstack([self._lo, body._lo])
+        view._hi = np.vstack([self._hi, body._hi])
+        if self._among is not None:
+            view._among = self._among | frozenset(body._ids)
+        view._own = self._own | frozenset(body._ids)
+        return view
+
     def only(self, part_ids) -> CollisionWorld:
         """A view of this world that holds only ``part_ids`` (the same BVHs, no copy): the
         arm checked against some parts, as against one that moves with a task's control."""
@@ -368,7 +393,7 @@ class CollisionWorld:
         volumes_.append((centre - half, centre + half,
                          lambda: fcl.CollisionObject(fcl.Box(*size),
                                                      fcl.Transform(hand_rotation, centre)),
-                         held_parts(grasped_part)))
+                         (*held_parts(grasped_part), *self._own)))
         for lo, hi, make, exclude in volumes_:
             obj = None
             for pid, _ in self._near_parts(lo, hi, 0.0):
@@ -388,7 +413,7 @@ class CollisionWorld:
         centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
         size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
         half = np.abs(hand_rotation) @ (0.5 * np.asarray(size))
-        held = held_parts(grasped_part)
+        held = (*held_parts(grasped_part), *self._own)
         obj = None
         for pid, _ in self._near_parts(centre - half, centre + half, 0.0):
             if pid in held:
@@ -414,7 +439,7 @@ class CollisionWorld:
         # The operated control's own surfaces: an arm through them is a collision, an arm
         # near them is what operating it means (a forearm along the lever it holds, the
         # wrist at the console a button is on), not a clearance warning.
-        contact = held_parts(grasped_part)
+        contact = (*held_parts(grasped_part), *self._own)
         self._capsule_clearance("upper arm", shoulder, elbow, volumes.upper_arm_radius, (),
                                 best, hits, contact)
         self._capsule_clearance("forearm", elbow, wrist, volumes.forearm_radius, (), best, hits,

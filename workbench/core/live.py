@@ -30,7 +30,7 @@ from workbench.core.body import floor_height
 from workbench.core.cell import candidates, cell_result, hand_sides, judge, solve_one
 from workbench.core.checks import DEFAULT_SETTINGS, Settings
 from workbench.core.collision import ArmVolumes, CollisionWorld
-from workbench.core.placement import check_placement
+from workbench.core.placement import check_placement, own_body
 from workbench.core.scene import (
     InteractionPoint,
     Layout,
@@ -124,6 +124,10 @@ class LiveCell:
         self._names = {p.id: p.name for p in self._layout.parts}
         self._tagged = {p.part for p in self._layout.points if p.part is not None}
         self._placement = self._judge_placement()
+        # Her own trunk, head and thighs, built once, joined to the product at each update
+        # (a join copies no BVH: it sees the dragged part where it is now).
+        self._own = None if self._world is None else CollisionWorld(
+            own_body(self._manikin, self._floor_z))
         self._translation = np.zeros(3)
         self._point = self._point0
         self._part: Part | None = None  # made on demand (the drag does not need it)
@@ -167,6 +171,7 @@ class LiveCell:
     def _evaluate(self, point: InteractionPoint) -> dict:
         m, mi, settings = self._manikin, self._mi, self._settings
         hands, unsolved = [], {}
+        world = None if self._world is None else self._world.joined(self._own)
         for side in hand_sides(point):
             try:
                 key, targets = candidates(point, m, mi, side, self._arms)
@@ -174,7 +179,7 @@ class LiveCell:
                 unsolved[(mi, 0, side)] = str(exc)
                 continue
             arm, sol, target = solve_one(self._arms[key], targets, settings)
-            hands.append(judge(point, m, side, arm, sol, target, self._world, self._volumes,
+            hands.append(judge(point, m, side, arm, sol, target, world, self._volumes,
                                 settings, max_checks=self._max_checks,
                                 follow_task=self._follow_tasks, names=self._names,
                                 tagged=self._tagged))

@@ -29,8 +29,10 @@ __all__ = [
     "body_extent",
     "check_placement",
     "check_placements",
+    "own_body",
     "placed_body",
     "points_off_their_parts",
+    "with_own_body",
 ]
 
 
@@ -53,6 +55,36 @@ def placed_body(manikin: ManikinPlacement, floor_z: float | None = None,
     t = manikin.body2world()
     return tuple(s.transformed(t) for s in body.body_segments(
         manikin.anthropometry, manikin.posture, below, shank_tilt_deg))
+
+
+#: How far an arm may press into its own trunk, head or thighs before the posture is one no
+#: body allows (m): an arm rests on the trunk and soft tissue gives (an ENGINEERING
+#: ESTIMATE, docs/sources.md). The arm's obstacles are these segments shrunk by it.
+OWN_BODY_TOLERANCE_M = 0.02
+#: The segments the arm may not pass through (the shoulders and the neck are where it
+#: starts; the legs below the knees are out of its way).
+_ARM_OBSTACLES = ("head", "chest", "abdomen", "pelvis", "right thigh", "left thigh")
+
+
+def own_body(manikin: ManikinPlacement, floor_z: float | None = None
+             ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The manikin's trunk, head and thighs as obstacles for her own arms: meshes in the
+    product frame, each segment's radius less :data:`OWN_BODY_TOLERANCE_M`, keyed by what
+    a reason calls them ("the body's chest"). Join them to the product's collision world
+    (``CollisionWorld.joined``) so that the search for a clear posture keeps the elbow out
+    of the belly."""
+    return {f"the body's {s.name}": s.mesh(OWN_BODY_TOLERANCE_M)
+            for s in placed_body(manikin, floor_z) if s.name in _ARM_OBSTACLES
+            and s.radius > OWN_BODY_TOLERANCE_M}
+
+
+def with_own_body(world: CollisionWorld | None, manikin: ManikinPlacement,
+                  manikins: Sequence[ManikinPlacement]) -> CollisionWorld | None:
+    """The world a manikin's arms are judged in: the product's joined with her own body
+    (:func:`own_body`, on the floor the ``manikins`` share); ``None`` stays ``None``."""
+    if world is None:
+        return None
+    return world.joined(CollisionWorld(own_body(manikin, body.floor_height(manikins))))
 
 
 def _seated_clearance(manikin, world, floor_z) -> tuple[Clearance, float]:

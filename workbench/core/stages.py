@@ -5,6 +5,7 @@ from __future__ import annotations
 from workbench.core.cell import candidates, hand_sides, judge, solve_one, to_world
 from workbench.core.checks import DEFAULT_SETTINGS, Settings, joint_limit_findings
 from workbench.core.collision import ArmVolumes, CollisionWorld
+from workbench.core.placement import with_own_body
 from workbench.core.posture import ORIENTATION_TOL_DEG, POSITION_TOL_M
 from workbench.core.results import named_joints, to_mm
 from workbench.core.scene import Layout, ManikinPlacement, default_manikins
@@ -91,6 +92,7 @@ def stage_postures(layout: Layout, point_id: str, manikin_id: str, side: str | N
     arm, sol, target = solve_one(arms[key], targets, settings)
     if world is None and geometry:
         world = CollisionWorld(geometry)
+    world = with_own_body(world, m, manikins)  # as the analysis judges her arms
     resolved = None
     if world is not None:
         hand = judge(p, m, side, arm, sol, target, world,
@@ -113,7 +115,8 @@ def stage_postures(layout: Layout, point_id: str, manikin_id: str, side: str | N
                           f"{sol.shortfall_m * 1000:.0f} mm short of the target")
             if resolved is not None:
                 how = resolved.reason.removeprefix("a posture clear of it exists with ")
-                title += (". This natural posture collides with the product; the analysis "
+                title += (". This natural posture collides (with the product or her own "
+                          "body); the analysis "
                           f"reports a collision-free one nearby ({how})")
         out.append({
             "stage": name, "title": title, "note": stage.note,

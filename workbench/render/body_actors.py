@@ -8,8 +8,6 @@ faint: a body collision shows where it is.
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 from vtkmodules.util.numpy_support import numpy_to_vtk
 from vtkmodules.vtkCommonCore import vtkPoints
@@ -17,7 +15,7 @@ from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
 from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
 from vtkmodules.vtkRenderingCore import vtkActor, vtkProp
 
-from workbench.core.body import floor_height, seat
+from workbench.core.body import BodySegment, floor_height, seat
 from workbench.core.placement import placed_body
 from workbench.core.scene import ManikinPlacement
 from workbench.render import actors, colours
@@ -32,37 +30,9 @@ SEAT_RGB = (0.45, 0.47, 0.52)
 FLOOR_RGB = (0.60, 0.62, 0.66)
 
 
-@lru_cache(maxsize=4)
-def _unit_sphere(around: int = 48, down: int = 24) -> tuple[np.ndarray, np.ndarray]:
-    """A UV sphere with rings on the three coordinate planes (so a swept box's flat faces
-    are flat): ``around`` and ``down`` multiples of 4 and 2."""
-    phi = np.linspace(0.0, np.pi, down + 1)[1:-1]
-    theta = np.linspace(0.0, 2.0 * np.pi, around, endpoint=False)
-    ring = np.stack([np.outer(np.sin(phi), np.cos(theta)), np.outer(np.sin(phi),
-                     np.sin(theta)), np.repeat(np.cos(phi)[:, None], around, 1)], axis=-1)
-    v = np.vstack([[0.0, 0.0, 1.0], ring.reshape(-1, 3), [0.0, 0.0, -1.0]])
-    faces = []
-    k = np.arange(around)
-    kn = (k + 1) % around
-    faces.append(np.column_stack([np.zeros(around, int), 1 + k, 1 + kn]))
-    for i in range(len(phi) - 1):
-        a, b = 1 + i * around, 1 + (i + 1) * around
-        faces.append(np.column_stack([a + k, b + k, b + kn]))
-        faces.append(np.column_stack([a + k, b + kn, a + kn]))
-    last, bottom = 1 + (len(phi) - 1) * around, len(v) - 1
-    faces.append(np.column_stack([last + k, np.full(around, bottom), last + kn]))
-    return v, np.concatenate(faces)
-
-
-def swept_sphere_polydata(centre, rotation, half_core, radius):
-    """The surface of a ball of ``radius`` swept over a box of half extents ``half_core``
-    (axes ``rotation``'s columns, centred on ``centre``): each point of a unit sphere pushed
-    out by the box's half extent on its side."""
-    v, f = _unit_sphere()
-    local = radius * v + np.sign(np.round(v, 12)) * np.asarray(half_core, dtype=float)
-    world = local @ np.asarray(rotation, dtype=float).T + np.asarray(centre, dtype=float)
+def _polydata(vertices, faces):
     normals = vtkPolyDataNormals()
-    normals.SetInputData(actors.polydata_from_arrays(world, f))
+    normals.SetInputData(actors.polydata_from_arrays(vertices, faces))
     normals.SplittingOff()
     normals.ConsistencyOn()
     normals.Update()
@@ -71,17 +41,17 @@ def swept_sphere_polydata(centre, rotation, half_core, radius):
 
 def swept_sphere_actor(segment, color=colours.BODY_RGB, opacity: float = 1.0) -> vtkActor:
     """A body segment (:class:`workbench.core.body.BodySegment`) as a solid."""
-    poly = swept_sphere_polydata(segment.centre, segment.rotation, segment.half_core,
-                                 segment.radius)
-    return actors._actor(poly, color, opacity)
+    return actors._actor(_polydata(*segment.mesh()), color, opacity)
 
 
 def _box_actor(centre, size, body2world, color, opacity) -> vtkActor:
+    """A box of the seat, its edges rounded by a centimetre (a swept sphere too)."""
     half = 0.5 * np.asarray(size, dtype=float)
     rot = body2world[:3, :3]
-    poly = swept_sphere_polydata(rot @ centre + body2world[:3, 3], rot,
-                                 np.maximum(half - 0.01, 0.0), float(min(0.01, half.min())))
-    return actors._actor(poly, color, opacity)
+    radius = float(min(0.01, half.min()))
+    box = BodySegment("seat", rot @ centre + body2world[:3, 3], rot,
+                      np.maximum(half - radius, 0.0), radius)
+    return actors._actor(_polydata(*box.mesh()), color, opacity)
 
 
 def floor_grid_actor(lo, hi, z: float, step_m: float = 0.25) -> vtkActor:
