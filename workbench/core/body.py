@@ -151,12 +151,15 @@ class BodySegment:
         """(3,) half size of its axis-aligned bounding box."""
         return np.abs(self.rotation) @ self.half_core + self.radius
 
-    def mesh(self, shrink_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def mesh(self, shrink_m: float = 0.0, around: int = 48, down: int = 24
+             ) -> tuple[np.ndarray, np.ndarray]:
         """The segment's surface as a triangle mesh ``(vertices (n, 3), faces (m, 3))``,
         its radius less ``shrink_m`` (what is drawn, and the arm's obstacle: see
-        ``core.placement.own_body``). A unit sphere's points pushed out by the core's half
-        extent on their side: the flat faces stay flat."""
-        v, f = unit_sphere()
+        ``core.placement.own_body``). A unit sphere's points (``around`` x ``down``, see
+        :func:`unit_sphere`) pushed out by the core's half extent on their side: the flat
+        faces stay flat, the rounded ones lie within ``radius * (1 - cos(pi / around))``
+        inside the true surface."""
+        v, f = unit_sphere(around, down)
         local = (self.radius - shrink_m) * v + np.sign(np.round(v, 12)) * self.half_core
         return local @ self.rotation.T + self.centre, f
 

@@ -73,7 +73,9 @@ def own_body(manikin: ManikinPlacement, floor_z: float | None = None
     a reason calls them ("the body's chest"). Join them to the product's collision world
     (``CollisionWorld.joined``) so that the search for a clear posture keeps the elbow out
     of the belly."""
-    return {f"the body's {s.name}": s.mesh(OWN_BODY_TOLERANCE_M)
+    # 24 x 12 facets: within 1.1 mm of the shrunk surface for a 130 mm trunk's radius, and
+    # a quarter of the drawn mesh's faces (each BVH is built for every analysis).
+    return {f"the body's {s.name}": s.mesh(OWN_BODY_TOLERANCE_M, 24, 12)
             for s in placed_body(manikin, floor_z) if s.name in _ARM_OBSTACLES
             and s.radius > OWN_BODY_TOLERANCE_M}
 
