@@ -28,6 +28,7 @@ import bench_aims  # noqa: E402
 import bench_analysis  # noqa: E402
 import bench_big_product  # noqa: E402
 import bench_drag  # noqa: E402
+import bench_fitting  # noqa: E402
 import bench_ik  # noqa: E402
 import bench_live  # noqa: E402
 import bench_motion  # noqa: E402
@@ -38,7 +39,7 @@ MODULES = (("bench_ik", bench_ik), ("validate_icl", validate_icl),
            ("bench_analysis", bench_analysis), ("bench_live", bench_live),
            ("bench_drag", bench_drag), ("bench_aims", bench_aims),
            ("bench_big_product", bench_big_product), ("bench_motion", bench_motion),
-           ("bench_native_loaders", bench_native_loaders))
+           ("bench_native_loaders", bench_native_loaders), ("bench_fitting", bench_fitting))
 
 
 def main(argv=None) -> int:

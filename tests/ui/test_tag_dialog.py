@@ -17,6 +17,7 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.core.grasps import COMPATIBLE_MODES
+from workbench.core.patches import grow_patch
 from workbench.core.primitives import Cylinder, PushPoint, Sphere
 from workbench.core.scene import InteractionPoint
 from workbench.io.layout_file import load_layout
@@ -194,3 +195,57 @@ def test_taken_or_empty_id_disables_ok(qtbot, dialog):
 def test_unique_point_id():
     assert unique_point_id("knob_speed", []) == "knob_speed"
     assert unique_point_id("knob_speed", ["knob_speed", "knob_speed_2"]) == "knob_speed_3"
+
+
+# -- fits that do not mislead (issue 14) -------------------------------------------------
+def front_faces(vertices, faces) -> np.ndarray:
+    """The knob's flat front, as a click on it picks it (``grow_patch``): the Ø40 mm face at
+    y = -29 mm, without the pointer line standing 1 mm proud of it."""
+    tri = vertices[faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    y = tri[:, :, 1].mean(axis=1)
+    seed = int(np.flatnonzero((n[:, 1] < -0.99) & (np.abs(y + 0.029) < 1e-6))[0])
+    return grow_patch(vertices, faces, seed)
+
+
+def test_the_fitted_axis_points_towards_the_manikins(dialog, layout):
+    # The knob is its own part: nothing on it tells its front from its back, so the axis
+    # points to the manikins in front of the panel (-y), as the layout's own point does.
+    knob = layout.point("knob_speed").primitive
+    assert float(dialog.primitive().axis @ knob.axis) == pytest.approx(1.0, abs=1e-3)
+    assert "towards the person" in child(dialog, QLabel, "tag_fit_quality").text()
+    assert child(dialog, QLabel, "tag_fit_warning").isHidden()  # a clean fit: no warning
+
+
+def test_a_cylinder_on_the_flat_front_is_refused_and_says_why(qtbot, layout, knob_mesh):
+    vertices, faces = knob_mesh
+    d = TagDialog(layout, "knob_speed", vertices, faces, front_faces(vertices, faces),
+                  scope="patch")
+    qtbot.addWidget(d)
+    assert isinstance(d.primitive(), PushPoint)  # automatic: the flat face is a button
+    previews = []
+    d.preview_changed.connect(previews.append)
+    kind = child(d, QComboBox, "tag_kind")
+    kind.setCurrentIndex(kind.findData("cylinder"))
+    text = child(d, QLabel, "tag_fit_quality").text()
+    assert text.startswith("No cylinder: the patch is flat")
+    assert "choose a box or a push point" in text and "mm" in text
+    assert previews == [None] and not ok_button(d).isEnabled()
+    kind.setCurrentIndex(kind.findData("box"))  # the box takes the knob's depth behind it
+    box = d.primitive()
+    # the Ø40 mm face, and the 29 mm of knob and skirt behind it (front y = -29, back y = 0)
+    np.testing.assert_allclose(np.sort(box.size), [0.029, 0.04, 0.04], atol=2e-4)
+    assert "behind the face" in child(d, QLabel, "tag_fit_quality").text()
+    assert ok_button(d).isEnabled()
+
+
+def test_a_forced_sphere_shows_a_warning(qtbot, dialog):
+    kind = child(dialog, QComboBox, "tag_kind")
+    kind.setCurrentIndex(kind.findData("sphere"))
+    warning = child(dialog, QLabel, "tag_fit_warning")
+    assert not warning.isHidden()
+    assert warning.text().startswith("Check the fit: the part is not a sphere")
+    assert ok_button(dialog).isEnabled()  # a warning, not a refusal
+    kind.setCurrentIndex(kind.findData("cylinder"))
+    assert warning.isHidden()

@@ -2,8 +2,10 @@
 
 The 3D view hands over the picked part's mesh and the patch of faces around the picked face;
 the dialog fits a primitive to the whole part or to the patch (``fitting.fit_primitive``),
-says how well it fits, and lets the user adjust it numerically, choose the grasp and the
-hand, and name the point. It edits nothing: :meth:`TagDialog.point` is the new point, which
+says how well it fits, warns when the fit may mislead (a rounded rim taken for a sphere, an
+axis whose sign nothing on the part decides) and says why a kind was refused (a cylinder on a
+flat face), and lets the user adjust it numerically, choose the grasp and the hand, and name
+the point. It edits nothing: :meth:`TagDialog.point` is the new point, which
 the main window adds as an undoable command. :attr:`TagDialog.preview_changed` lets the 3D
 view draw the proposed primitive while the dialog is open.
 
@@ -30,14 +32,17 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.core.edits import unique_id
-from workbench.core.fitting import FitResult, fit_primitive
+from workbench.core.fitting import DegenerateFit, FitResult, fit_primitive
 from workbench.core.grasps import COMPATIBLE_MODES, suggested_mode
 from workbench.core.patches import anchored
 from workbench.core.primitives import PRIMITIVE_KINDS, Primitive
 from workbench.core.scene import HANDS, InteractionPoint, Layout
 from workbench.ui.primitive_editor import ERROR_STYLE, KIND_TITLES, PrimitiveEditor
 
-__all__ = ["TagDialog", "unique_point_id"]
+__all__ = ["TagDialog", "person_position", "unique_point_id"]
+
+#: The colour of a fit's warning: a caution, not an error (the point can still be made).
+WARNING_STYLE = "color: #8a5a00"
 
 
 def unique_point_id(base: str, taken) -> str:
@@ -46,9 +51,19 @@ def unique_point_id(base: str, taken) -> str:
 
 
 def describe_fit(result: FitResult) -> str:
-    """The fit quality for people, in millimetres."""
-    return (f"RMS {result.rms_m * 1000.0:.2f} mm, max {result.max_m * 1000.0:.2f} mm "
+    """The fit quality for people, in millimetres, with how it was made (the note)."""
+    text = (f"RMS {result.rms_m * 1000.0:.2f} mm, max {result.max_m * 1000.0:.2f} mm "
             f"over {result.n_points} surface samples")
+    return f"{text}; {result.note}" if result.note else text
+
+
+def person_position(layout: Layout) -> np.ndarray | None:
+    """Where the person is, for the sign of a fitted axis (metres, product frame): the mean of
+    the layout's manikins' shoulder midpoints; None without a manikin (the fit then takes the
+    product frame's convention, the person towards -y)."""
+    mids = [0.5 * (m.shoulder2world("right")[:3, 3] + m.shoulder2world("left")[:3, 3])
+            for m in layout.manikins]
+    return np.mean(mids, axis=0) if mids else None
 
 
 class TagDialog(QDialog):
@@ -85,7 +100,9 @@ class TagDialog(QDialog):
     Notes
     -----
     Child object names: ``tag_scope_part``, ``tag_scope_patch`` (QRadioButton), ``tag_kind``
-    (QComboBox: "Automatic", data None, then the kinds), ``tag_fit_quality`` (QLabel),
+    (QComboBox: "Automatic", data None, then the kinds), ``tag_fit_quality`` (QLabel: the
+    fit's quality and how it was made, or why there is none), ``tag_fit_warning`` (QLabel,
+    hidden when the fit gives no warning),
     ``tag_primitive`` (:class:`PrimitiveEditor`, kind not editable: a kind is a refit),
     ``tag_grasp_mode``, ``tag_hand`` (QComboBox), ``tag_label``, ``tag_id`` (QLineEdit),
     ``tag_error`` (QLabel), ``tag_buttons`` (QDialogButtonBox).
@@ -138,6 +155,14 @@ class TagDialog(QDialog):
         self.fit_label = QLabel()
         self.fit_label.setObjectName("tag_fit_quality")
         self.fit_label.setWordWrap(True)
+        self.fit_warning = QLabel()
+        self.fit_warning.setObjectName("tag_fit_warning")
+        self.fit_warning.setWordWrap(True)
+        self.fit_warning.setTextFormat(Qt.TextFormat.PlainText)
+        self.fit_warning.setStyleSheet(WARNING_STYLE)
+        self.fit_warning.hide()
+        #: Where the person is (the manikins' shoulders): the side a fitted axis points to.
+        self._person = person_position(layout)
         self.editor = PrimitiveEditor(kind_editable=False)
         self.editor.setObjectName("tag_primitive")
         self.grasp_combo = QComboBox()
@@ -167,6 +192,7 @@ class TagDialog(QDialog):
         form.addRow("Fit to:", scope_row)
         form.addRow("Primitive:", self.kind_combo)
         form.addRow("Fit:", self.fit_label)
+        form.addRow(self.fit_warning)
         box.addLayout(form)
         box.addWidget(self.editor)
         form2 = QFormLayout()
@@ -226,19 +252,24 @@ class TagDialog(QDialog):
         kind = self.kind_combo.currentData()
         face_ids = self._patch if self.scope() == "patch" else None
         try:
-            prim, self._fit = fit_primitive(self._vertices, self._faces, face_ids, kind)
+            prim, self._fit = fit_primitive(self._vertices, self._faces, face_ids, kind,
+                                            person_at_m=self._person)
             if face_ids is not None and self._anchor is not None:
                 prim = anchored(prim, self._anchor)
         except ValueError as exc:
             self._fit = None
             self.editor.set_primitive(None)
-            self.fit_label.setText(f"No fit: {exc}")
+            refused = isinstance(exc, DegenerateFit)
+            self.fit_label.setText(f"No {KIND_TITLES[exc.kind].lower()}: {exc}" if refused
+                                   else f"No fit: {exc}")
+            self._show_warning("")
             self._validate()
             self.preview_changed.emit(None)
             return
         what = "whole part" if face_ids is None else f"patch of {len(face_ids)} faces"
         self.fit_label.setText(f"{KIND_TITLES[prim.kind]} fitted to the {what}: "
                                f"{describe_fit(self._fit)}")
+        self._show_warning(self._fit.warning)
         self.editor.set_primitive(prim)
         self._fill_grasp(prim)
         self._validate()
@@ -246,6 +277,10 @@ class TagDialog(QDialog):
 
     def _on_refit(self, *_args) -> None:
         self.refit()
+
+    def _show_warning(self, text: str) -> None:
+        self.fit_warning.setText(f"Check the fit: {text}" if text else "")
+        self.fit_warning.setVisible(bool(text))
 
     def _fill_grasp(self, prim: Primitive) -> None:
         """The modes that suit the kind; the current one kept if it suits, else the default."""
