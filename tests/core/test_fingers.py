@@ -35,10 +35,6 @@ def test_the_fingertip_meets_the_button_where_the_grasp_model_presses():
     assert lengths[0] == pytest.approx(grasps.INDEX_PHALANGES_HL[0] * hl)
     assert lengths[1] == pytest.approx(grasps.INDEX_PHALANGES_HL[1] * hl)
     assert rho == pytest.approx(0.5 * grasps.INDEX_DISTAL_THICKNESS_HB * a.hand_breadth_m)
-    # Curled, the finger turns about its knuckle: the knuckle stays, the tip moves.
-    curled = pressing_finger(a.hand_length_m, a.hand_breadth_m, np.radians(-30.0))
-    np.testing.assert_allclose(curled[0][1], mcp)
-    assert np.linalg.norm(curled[2][2] - pulp) > 0.02
 
 
 def _keypad(pitch: float, taller: float = 0.0):
@@ -79,10 +75,71 @@ def test_a_key_sunk_among_taller_ones_is_a_warning_flush_or_sparse_ones_are_not(
     sunk, they are out of the finger's way. The plate the keys stand on never counts."""
     sunk = _finger(KEY + 0.002, taller=0.020)
     assert sunk.severity == "warning"
-    assert "beside the control: a press may catch it" in sunk.reason
+    assert "beside the control: the hand may catch it" in sunk.reason
     assert "Key" in sunk.reason and "Plate" not in sunk.reason
     assert {h["segment"] for h in sunk.figures["hits"]} >= {"index finger's middle"}
     flush = _finger(KEY + 0.002)
     assert flush.severity == "ok", flush.reason
     sparse = _finger(0.040, taller=0.020)
     assert sparse.severity == "ok", sparse.reason
+
+
+def test_the_pinching_index_opens_by_the_width_the_grasp_model_pinches():
+    """Pinching a 30 mm knob, the index is opened about its knuckle until its pad is 30 mm
+    from the thumb's, and so about 15 mm from the grasp origin the posture is solved for
+    (midway between the pads: grasps.hand2grasp, pad_to_pad)."""
+    from workbench.core.fingers import pinching_finger
+
+    a = anthro.preset("50M")
+    r = 0.015
+    caps = pinching_finger(a.hand_length_m, a.hand_breadth_m, 2 * r)
+    (_, mcp, _, _), (_, _, pulp, rho) = caps[0], caps[2]
+    h2g = grasps.hand2grasp("pad_to_pad", r, a.hand_length_m, a.hand_breadth_m)
+    origin, pinch = h2g[:3, 3], h2g[:3, 0]  # pinch: thumb pad to index pad
+    pad = pulp - rho * pinch  # the pad's surface, facing the thumb
+    assert np.linalg.norm(pad - origin) == pytest.approx(r, abs=0.002)
+    closed = pinching_finger(a.hand_length_m, a.hand_breadth_m, 0.0)
+    np.testing.assert_allclose(closed[0][1], mcp)  # the knuckle stays
+    assert closed[2][2] @ pinch < pulp @ pinch  # opened away from the thumb
+
+
+def _concentric(inner_out: float):
+    """A radio's concentric knobs on a panel facing the person: an outer knob (40 mm across,
+    12 mm deep) and the inner one (12 mm across) standing ``inner_out`` in front of it."""
+    face_y, z = 0.45, 1.20
+    outer = trimesh.creation.cylinder(radius=0.020, height=0.012)
+    outer.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    outer.apply_translation((0.10, face_y - 0.006, z))
+    inner = trimesh.creation.cylinder(radius=0.006, height=inner_out + 0.012)
+    inner.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    inner.apply_translation((0.10, face_y - 0.012 - 0.5 * inner_out + 0.006, z))
+    panel = trimesh.creation.box((0.6, 0.02, 0.6))
+    panel.apply_translation((0.1, face_y + 0.01, z))
+    geometry = {"panel": (panel.vertices, panel.faces), "outer": (outer.vertices, outer.faces),
+                "inner": (inner.vertices, inner.faces)}
+    from workbench.core.primitives import Cylinder
+    point = InteractionPoint(
+        "inner", "Turn the inner knob",
+        Cylinder((0.10, face_y - 0.012 - 0.5 * inner_out, z), (0, -1, 0), 0.006, inner_out),
+        "pad_to_pad", "right", part="inner")
+    parts = [Part(pid, name, MeshRef("radio.stl")) for pid, name in
+             (("panel", "Panel"), ("outer", "Outer knob"), ("inner", "Inner knob"))]
+    man = ManikinPlacement("50M", anthro.preset("50M"))
+    return Layout("radio", parts=parts, points=[point], manikins=[man]), geometry
+
+
+def test_an_inner_knob_too_short_to_pinch_clear_of_the_outer_one_is_a_warning():
+    """The inner knob standing 4 mm proud of the outer: the index's pad, 15 mm thick, held
+    at its middle, reaches 2 mm from the outer knob's face and goes into it by more than
+    5 mm; standing 30 mm proud, the pinch is clear of it. The panel behind never counts."""
+    def finger(inner_out):
+        layout, geometry = _concentric(inner_out)
+        hand = analyze(layout, geometry).cell("inner", "50M").hands[0]
+        return next(f for f in hand.findings if f.code == "finger")
+
+    short = finger(0.004)
+    assert short.severity == "warning" and "Outer knob" in short.reason, short.reason
+    assert "Panel" not in short.reason
+    deepest = max(h["depth_mm"] for h in short.figures["hits"])
+    assert deepest > 5.0
+    assert finger(0.030).severity == "ok"

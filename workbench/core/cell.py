@@ -29,7 +29,7 @@ from workbench.core.checks import (
     upper_arm_finding,
 )
 from workbench.core.collision import Clearance
-from workbench.core.fingers import finger_finding
+from workbench.core.fingers import FINGER_MODES, finger_finding
 from workbench.core.freedom import FLEX
 from workbench.core.kinematics import forward_many
 from workbench.core.motion import moving_sides
@@ -145,10 +145,11 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
                 upper_arm_finding(sol.elbow, settings), rula_finding(rula, settings)]
     if clearance is not None:
         findings.append(_collision_finding(clearance, resolved, natural, settings))
-        if point.grasp(side).grasp_mode == "fingertip_push":
-            findings.append(finger_finding(world, arm, sol, wrist, s2w[:3, :3]
-                                           @ _hand_rotation(arm, sol), point.held_parts(side),
-                                           tagged, names))
+        grip = point.grasp(side)
+        if grip.grasp_mode in FINGER_MODES:
+            findings.append(finger_finding(
+                world, arm, s2w @ sol.grasp, point.held_parts(side), tagged, names,
+                grip.grasp_mode, grasps.grasp_size_m(grip.primitive, grip.grasp_mode)))
     motion = None
     if follow_task and point.task is not None and side in moving_sides(point):
         # The motion is judged against the product alone: it follows the control without
