@@ -242,18 +242,18 @@ def _trunk_and_head(a: anthro.Anthropometry, b: BodyDimensions, seated: bool
     crest = b.iliac_crest_height_m - drop
     rib = b.tenth_rib_height_m - drop
     shoulder_top = (a.acromion_height_sitting_m if seated else a.acromion_height_m)
-    # The chest's lower end reaches into the abdomen by its rounding, which would leave a
-    # notch at the tenth rib.
-    low_chest = max(rib - 0.5 * b.chest_depth_m, crest)
-    chest = _rounded_box("chest", (0.0, 0.0, 0.5 * (low_chest + shoulder_top)),
-                         (b.chest_breadth_m, b.chest_depth_m, shoulder_top - low_chest))
+    chest = _rounded_box("chest", (0.0, 0.0, 0.5 * (rib + shoulder_top)),
+                         (b.chest_breadth_m, b.chest_depth_m, shoulder_top - rib))
     # The shoulders (the deltoids) from one shoulder joint to the other, of the upper
     # arm's girth: their ends make ANSUR's bideltoid breadth to a centimetre or two.
     joints = anthro.shoulder_centres_m(a, "seated" if seated else "standing")
     shoulders = _capsule("shoulders", joints[1], joints[0],
                          _radius(a.upper_arm_circumference_m))
     depth = b.abdominal_depth_sitting_m if seated else b.waist_depth_m
-    low, high = crest - ABDOMEN_OVERLAP_M[0], rib + ABDOMEN_OVERLAP_M[1]
+    # Up into the chest as far as the chest's rounding reaches (a notch at the tenth rib
+    # otherwise), of the waist's own depth: the chest's would make a belly of it.
+    low = crest - ABDOMEN_OVERLAP_M[0]
+    high = rib + max(ABDOMEN_OVERLAP_M[1], 0.5 * b.chest_depth_m)
     abdomen = _rounded_box("abdomen", (0.0, 0.5 * (depth - b.chest_depth_m), 0.5 * (low + high)),
                            (b.waist_breadth_m, depth, high - low))
     bottom = 0.0 if seated else b.crotch_height_m
