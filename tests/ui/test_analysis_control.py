@@ -87,7 +87,8 @@ def test_a_drag_holds_the_reanalysis_until_it_ends(analysis, qtbot, results):
 
 def test_a_point_its_part_left_behind_is_said_after_the_run(messages, qtbot, tmp_path):
     """The bottle moved 200 mm along the table in the file, its points left where they
-    were: the status bar names them after the run (as ``workbench analyze`` warns)."""
+    were: the status bar names them after the run (as ``workbench analyze`` warns), and
+    where a manikin's seat leaves her feet short of the floor."""
     import json
 
     sample = OPERATION_PANEL.parent / "bottle_cap.json"
@@ -108,5 +109,7 @@ def test_a_point_its_part_left_behind_is_said_after_the_run(messages, qtbot, tmp
         status = messages.current_status()
         assert "lies 184 mm from its part 'Cap'" in status
         assert "lies 165 mm from its part 'Bottle'" in status
+        # and what no cell says: the 5F's feet short of the floor from the 450 mm seat
+        assert "5F: the feet do not reach the floor (75 mm short" in status
     finally:
         controller.shutdown()

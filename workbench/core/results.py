@@ -40,6 +40,7 @@ __all__ = [
     "cell_verdict",
     "cells_near",
     "manikin_dict",
+    "manikin_notes",
     "motion_captions",
     "motion_dict",
     "motion_step",
@@ -190,6 +191,15 @@ class CellResult:
                 "placement": [f.to_dict() for f in self.placement],
                 "hands": [h.to_dict() for h in self.hands],
                 "alternatives": [h.to_dict() for h in self.alternatives]}
+
+
+def manikin_notes(results: dict) -> list[str]:
+    """What is not ok about where the manikins are that no cell says (her feet short of the
+    floor: a ``seat`` finding), one sentence each, for a status line: ``"5F: ..."``."""
+    return [f"{mid}: {f.get('reason', '')}"
+            for mid, check in (results.get("placements") or {}).items()
+            for f in check.get("findings", ())
+            if f.get("severity") != "ok" and f.get("code") != "body"]
 
 
 def with_placement(cell: dict, placement: dict) -> dict:

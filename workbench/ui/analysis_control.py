@@ -17,6 +17,7 @@ from collections.abc import Callable
 from PySide6.QtCore import QObject, QSettings, QTimer, Signal
 from PySide6.QtWidgets import QLabel, QProgressBar
 
+from workbench.core.results import manikin_notes
 from workbench.core.results_model import ResultsModel
 from workbench.core.scene import Layout
 from workbench.ui.messages import Messages
@@ -212,7 +213,7 @@ class AnalysisController(QObject):
         self.show_results(results, analysed)
         self.schedule()  # edits made while it ran
         s = self.results.summary() or {}
-        notes = list(results.get("notes") or ())
+        notes = list(results.get("notes") or ()) + manikin_notes(results)
         self.messages.status(
             f"analysed {len(results.get('cells', []))} cells in {seconds:.1f} s: "
             f"{s.get('ok', 0)} ok, {s.get('warning', 0)} warnings, "
