@@ -27,6 +27,7 @@ machine.limit_blas_runtime()
 import bench_aims  # noqa: E402
 import bench_analysis  # noqa: E402
 import bench_big_product  # noqa: E402
+import bench_body  # noqa: E402
 import bench_drag  # noqa: E402
 import bench_fitting  # noqa: E402
 import bench_ik  # noqa: E402
@@ -39,7 +40,8 @@ MODULES = (("bench_ik", bench_ik), ("validate_icl", validate_icl),
            ("bench_analysis", bench_analysis), ("bench_live", bench_live),
            ("bench_drag", bench_drag), ("bench_aims", bench_aims),
            ("bench_big_product", bench_big_product), ("bench_motion", bench_motion),
-           ("bench_native_loaders", bench_native_loaders), ("bench_fitting", bench_fitting))
+           ("bench_native_loaders", bench_native_loaders), ("bench_fitting", bench_fitting),
+           ("bench_body", bench_body))
 
 
 def main(argv=None) -> int:
