@@ -251,6 +251,19 @@ def test_a_missing_folder_is_named(results, tmp_path):
          r"findings\[0\]\.severity"),
         (lambda r: r["summary"].update(ok=99), "summary.ok"),
         (lambda r: r["points"].append(dict(r["points"][0])), "duplicate point"),
+        # where the manikins are (issue 14): what the 3D view draws a body collision from
+        (lambda r: r.update(placements={"5F": {"status": "problem", "clearance": {
+            "min_clearance_mm": -8, "nearest_part": "ledge", "parts_hit": ["ledge"],
+            "hits": [{"segment": 3, "part": "ledge", "depth_mm": 8}]}, "findings": []}}),
+         r"placements\.5F\.clearance\.hits\[0\]\.segment"),
+        (lambda r: r.update(placements={"7Z": {"status": "ok", "findings": []}}),
+         r"placements\.7Z: '7Z' is not one of the manikins"),
+        (lambda r: r.update(placements={"5F": {"status": "fine", "findings": []}}),
+         r"placements\.5F\.status"),
+        (lambda r: r.update(notes="a sentence"), "notes: expected a list of sentences"),
+        (lambda r: r["cells"][0].update(placement=[{"code": "body", "severity": "bad",
+                                                    "reason": "x"}]),
+         r"cells\[0\] \(knob x 5F\)\.placement\.findings\[0\]\.severity"),
     ],
 )
 def test_bad_documents_name_the_field(results, tmp_path, edit, named):

@@ -138,6 +138,50 @@ def _check_findings(hand: Mapping, where: str) -> None:
         _string(finding, "reason", fw)
 
 
+def _check_clearance(clearance: Mapping, cw: str) -> None:
+    """A clearance (``Clearance.to_dict``): what a view draws from it must be there."""
+    _number(clearance, "min_clearance_mm", cw, nullable=True)
+    _string(clearance, "nearest_part", cw, nullable=True)
+    _string(clearance, "segment", cw, nullable=True, required=False)
+    hit = _sequence(clearance, "parts_hit", cw)
+    if not all(isinstance(p, str) for p in hit):
+        raise _bad(f"{cw}.parts_hit", f"expected part names, got {hit!r}")
+    if clearance.get("hits") is not None:
+        for k, h in enumerate(_sequence(clearance, "hits", cw)):
+            hw = f"{cw}.hits[{k}]"
+            if not isinstance(h, Mapping):
+                raise _bad(hw, "expected an object")
+            _string(h, "segment", hw)
+            _string(h, "part", hw)
+            _number(h, "depth_mm", hw, nullable=True)
+
+
+def _check_placements(results: Mapping, manikin_ids: list[str]) -> None:
+    """Each manikin's placement (``PlacementCheck.to_dict``) and the run's notes, where the
+    document has them (results from before issue 14 have neither)."""
+    placements = results.get("placements")
+    if placements is not None:
+        if not isinstance(placements, Mapping):
+            raise _bad("placements", "expected an object")
+        for mid, check in placements.items():
+            where = f"placements.{mid}"
+            if mid not in manikin_ids:
+                raise _bad(where, f"{mid!r} is not one of the manikins")
+            if not isinstance(check, Mapping):
+                raise _bad(where, "expected an object")
+            _string(check, "status", where, choices=SEVERITIES)
+            _number(check, "floor_z_mm", where, required=False)
+            _number(check, "shank_tilt_deg", where, required=False)
+            clearance = _mapping(check, "clearance", where, nullable=True)
+            if clearance is not None:
+                _check_clearance(clearance, f"{where}.clearance")
+            _check_findings(check, where)
+    notes = results.get("notes")
+    if notes is not None and not (isinstance(notes, list)
+                                  and all(isinstance(n, str) for n in notes)):
+        raise _bad("notes", f"expected a list of sentences, got {notes!r}")
+
+
 def _check_hand(hand: Mapping, where: str) -> None:
     if not isinstance(hand, Mapping):
         raise _bad(where, "expected an object")
@@ -175,13 +219,7 @@ def _check_hand(hand: Mapping, where: str) -> None:
 
     clearance = _mapping(hand, "clearance", where, nullable=True)
     if clearance is not None:
-        cw = f"{where}.clearance"
-        _number(clearance, "min_clearance_mm", cw, nullable=True)
-        _string(clearance, "nearest_part", cw, nullable=True)
-        _string(clearance, "segment", cw, nullable=True, required=False)
-        hit = _sequence(clearance, "parts_hit", cw)
-        if not all(isinstance(p, str) for p in hit):
-            raise _bad(f"{cw}.parts_hit", f"expected part names, got {hit!r}")
+        _check_clearance(clearance, f"{where}.clearance")
 
     resolved = _mapping(hand, "resolved", where, nullable=True)
     if resolved is not None:
@@ -318,6 +356,8 @@ def check_results(results: Mapping) -> None:
         _string(cell, "chosen_hand", where, choices=_CHOSEN_HANDS)
         _string(cell, "choice_reason", where, nullable=True, required=False)
         counts[cell["status"]] += 1
+        if cell.get("placement") is not None:
+            _check_findings({"findings": cell["placement"]}, f"{where}.placement")
         hands = _sequence(cell, "hands", where)
         for j, hand in enumerate(hands):
             _check_hand(hand, f"{where}.hands[{j}]")
@@ -334,6 +374,7 @@ def check_results(results: Mapping) -> None:
             raise _bad(f"{where}.hands", f"expected the {cell['chosen_hand']} hand only, "
                        f"got {sides}")
 
+    _check_placements(results, manikin_ids)
     summary = results.get("summary")
     if summary is not None:
         if not isinstance(summary, Mapping):
