@@ -247,7 +247,7 @@ def _trunk_and_head(a: anthro.Anthropometry, b: BodyDimensions, seated: bool
     # The shoulders (the deltoids) from one shoulder joint to the other, of the upper
     # arm's girth: their ends make ANSUR's bideltoid breadth to a centimetre or two.
     joints = anthro.shoulder_centres_m(a, "seated" if seated else "standing")
-    shoulders = _capsule("shoulders", joints[1], joints[0],
+    shoulders = _capsule("shoulder girdle", joints[1], joints[0],
                          _radius(a.upper_arm_circumference_m))
     depth = b.abdominal_depth_sitting_m if seated else b.waist_depth_m
     # Up into the chest as far as the chest's rounding reaches (a notch at the tenth rib
