@@ -115,8 +115,8 @@ def stage_postures(layout: Layout, point_id: str, manikin_id: str, side: str | N
                           f"{sol.shortfall_m * 1000:.0f} mm short of the target")
             if resolved is not None:
                 how = resolved.reason.removeprefix("a posture clear of it exists with ")
-                title += (". This natural posture collides (with the product or her own "
-                          "body); the analysis "
+                title += (". This natural posture collides (with the product or the "
+                          "person's own body); the analysis "
                           f"reports a collision-free one nearby ({how})")
         out.append({
             "stage": name, "title": title, "note": stage.note,
