@@ -155,8 +155,7 @@ def _direction_of(point: InteractionPoint) -> np.ndarray:
 
 
 def _centre_of(point: InteractionPoint) -> np.ndarray:
-    prim = point.primitive
-    return np.asarray(prim.centre if hasattr(prim, "centre") else prim.position, dtype=float)
+    return point.primitive.location
 
 
 def _is_round_about(primitive, axis: np.ndarray) -> bool:

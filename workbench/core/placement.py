@@ -249,8 +249,7 @@ def points_off_their_parts(layout, boxes: Mapping[str, tuple]) -> list[str]:
             if pid is None or pid not in boxes:
                 continue
             lo, hi = (np.asarray(b, dtype=float) for b in boxes[pid])
-            centre = np.asarray(getattr(primitive, "centre", getattr(primitive, "position",
-                                                                     None)), dtype=float)
+            centre = primitive.location
             off = float(np.linalg.norm(np.maximum(np.maximum(lo - centre, centre - hi), 0.0)))
             if off > POINT_OFF_PART_M:
                 label = point.label or point.id

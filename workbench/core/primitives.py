@@ -188,6 +188,12 @@ class _Primitive:
         return hash((self.kind, *(np.asarray(getattr(self, f)).tobytes() for f in self._fields)))
 
     @property
+    def location(self) -> np.ndarray:
+        """(3,) float: where the control is, its centre (a push point's contact)."""
+        return np.asarray(getattr(self, "centre", getattr(self, "position", None)),
+                          dtype=float)
+
+    @property
     def default_grasp_mode(self) -> str:  # pragma: no cover - overridden by every kind
         raise NotImplementedError
 

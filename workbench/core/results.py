@@ -368,10 +368,8 @@ def manikin_dict(m: ManikinPlacement) -> dict:
 
 def point_dict(p: InteractionPoint) -> dict:
     prim = p.primitive
-    centre = getattr(prim, "centre", getattr(prim, "position", None))
     return {"id": p.id, "label": p.label, "primitive": prim.kind, "grasp_mode": p.grasp_mode,
-            "hand": p.hand, "part": p.part,
-            "position_mm": None if centre is None else to_mm(centre),
+            "hand": p.hand, "part": p.part, "position_mm": to_mm(prim.location),
             "task": None if p.task is None else p.task.kind}
 
 
