@@ -51,11 +51,13 @@ def test_an_obstacle_gives_a_collision_and_a_posture_that_clears_it(panel):
         collision = next(f for f in h["findings"] if f["code"] == "collision")
         assert collision["severity"] != "problem" and "natural posture" in collision["reason"]
         assert h["resolved"]["found"]
-    # The guarded knob: the hood is in the way of the hand (named as the layout names it).
+    # The guarded knob: the hood is in the way of the arm as it takes the knob or turns it
+    # (named as the layout names it).
     guarded = cell(doc, "knob_guarded", "5F")
+    assert guarded["status"] == "problem"
     assert any("Guard hood over the override knob" in f["reason"] for h in guarded["hands"]
                for f in h["findings"]
-               if f["code"] == "collision" and f["severity"] == "problem")
+               if f["code"] in ("collision", "task") and f["severity"] == "problem")
 
 
 def test_the_low_handle_under_the_ledge_is_a_collision_for_the_tall(panel):

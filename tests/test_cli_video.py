@@ -56,9 +56,15 @@ def test_the_frames_show_the_arm_moving_against_a_still_product(cap_video):
     # The hand turns the cap: a part of the picture changes, most of it (the table, the
     # body, the background: the camera holds still) does not.
     assert 0.005 < changed.mean() < 0.25
-    # Consecutive frames change a little each: a motion, not a cut.
+    # Consecutive frames change a little each: a motion, not a cut; except where the hand
+    # lets go and takes the cap again (a re-grasp is a cut), at the steps the results name.
+    doc = json.loads((cap_video / "r.json").read_text())
+    motion = next(h for h in doc["cells"][0]["hands"] if h["hand"] == "right")["motion"]
+    regrasps = {motion["progress"].index(p) for p in motion["regrasps_at"]}
     steps = [np.any(np.abs(b.astype(int) - a.astype(int)) > 24, axis=-1).mean()
-             for a, b in itertools.pairwise(frames)]
+             for i, (a, b) in enumerate(itertools.pairwise(frames), start=1)
+             if i not in regrasps]
+    assert len(steps) >= len(frames) - 3
     assert all(s < changed.mean() for s in steps)
 
 

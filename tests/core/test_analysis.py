@@ -327,7 +327,14 @@ def test_a_two_handed_tasks_object_is_no_obstacle_for_either_hand():
                 for clear in (hand.clearance, hand.natural and hand.natural.clearance)
                 if clear is not None for h in clear.hits if h.segment == "hand"}
 
-    assert not palm_hits(analyze(layout, geometry))
+    result = analyze(layout, geometry)
+    assert not palm_hits(result)
+    # As the cap turns, the turning hand's contact zone is the same: the bottle is no
+    # obstacle for its palm at any step.
+    for cell in result.cells:
+        turning = next(h for h in cell.hands if h.hand == "right")
+        task = next(f for f in turning.findings if f.code == "task")
+        assert "Bottle" not in task.reason, (cell.manikin, task.reason)
     one_handed = dataclasses.replace(point, hand="right", left=None, task=None)
     assert one_handed.held_parts("right") == ("cap",)
     layout.replace_point(one_handed)

@@ -283,9 +283,9 @@ def test_a_grasps_freedom_in_words():
     figures, degrees and millimetres)."""
     knob = grasp_constraint(Cylinder((0, 0, 0), (0, -1, 0), 0.02, 0.025), "pad_to_pad")
     words = knob.freedom.describe()
-    assert "from any side" in words and "from either end" in words
+    assert "from any side" in words and "from either end" not in words  # its free face
     assert "rolled up to 60 deg either way" in words and "tilted up to 15 deg" in words
-    assert "60 deg straighter to 15 deg more curled" in words
+    assert "90 deg straighter to 15 deg more curled" in words
     handle = grasp_constraint(Cylinder((0, 0, 0), (1, 0, 0), 0.015, 0.3), "cylindrical")
     words = handle.freedom.describe()
     assert "either way round" in words and "any roll" in words

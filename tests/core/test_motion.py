@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,6 +23,7 @@ from workbench.core.scene import InteractionPoint, Layout, MeshRef, Part, Task, 
 from workbench.io.results_file import check_results
 
 MESH = MeshRef("product.glb")
+MESHES = Path(__file__).resolve().parents[1] / "data" / "meshes"
 
 
 def _knob(angle_deg: float) -> InteractionPoint:
@@ -181,6 +183,63 @@ def test_the_controls_own_part_moves_with_it_and_an_obstacle_in_the_way_is_hit()
     assert re.search(r"the hand hits Block", finding.reason), finding.reason  # its name
     assert 20.0 <= finding.figures["worst_at"] <= 100.0
     assert not hit.motion.collides[0]  # the static posture is clear: the push hits it
+
+
+def test_a_knob_whose_static_grasp_runs_out_of_range_is_taken_wound_up():
+    """End-state comfort (Rosenbaum et al. 1990): to turn a knob a quarter, a person takes it
+    with the forearm turned against the turn, so that the whole turn fits its range. The
+    rig's knob turned 90 deg anticlockwise (seen by her): the hand starts turned round the
+    knob from where it rests, the turn runs to its end with no joint at a limit, and the
+    finding says so. A 30 deg turn that fits as the hand rests is taken as it rests."""
+    _, hand = _analyze(_knob(-90.0))
+    motion, finding = hand.motion, _task_finding(hand)
+    assert motion.wound_deg > 0.0
+    assert motion.reached.all() and (motion.limit_severity < 2).all()
+    assert motion.regrasps == ()
+    assert finding.severity != "problem", finding.reason
+    assert f"takes it {motion.wound_deg:.0f} deg round" in finding.reason
+    assert finding.figures["wound_deg"] == pytest.approx(motion.wound_deg, abs=0.05)
+    # The start is the resting grasp turned about the knob's axis, against the turn.
+    rest, start = hand.grasp[:3, :3], motion.grasp[0][:3, :3]
+    turn = rest.T @ start
+    axis = rest.T @ np.array([0.0, -1.0, 0.0])
+    angle = math.degrees(math.atan2(np.dot(axis, [turn[2, 1] - turn[1, 2],
+                                                  turn[0, 2] - turn[2, 0],
+                                                  turn[1, 0] - turn[0, 1]]) / 2.0,
+                                    (np.trace(turn) - 1.0) / 2.0))
+    assert angle == pytest.approx(motion.wound_deg, abs=0.5)  # right-handed about +axis
+    _, short = _analyze(_knob(30.0))
+    assert short.motion.wound_deg == 0.0
+    np.testing.assert_allclose(short.motion.q_deg[0], short.solution.q, atol=1e-6)
+
+
+def test_a_knob_on_a_panel_at_shoulder_height_turned_a_quarter_is_within_reach_and_range():
+    """Third-party CAD (the Heathkit knob, 28.7 x 14.2 mm) on a panel 450 mm ahead at 1.2 m,
+    pinched and turned 90 deg: an everyday control, well inside every manikin's reach
+    (under 70 % of it), which an ergonomist accepts. No manikin's verdict is a problem: the
+    hand takes the knob from its free face (not from behind the panel) and the turn stays
+    within the joint ranges."""
+    knob = trimesh.load(MESHES / "heathkit_knob_medium_concentric.stl", force="mesh")
+    knob.apply_scale(1e-3)  # millimetres; its axis is +z, its base at z = 0
+    knob.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, [1, 0, 0]))
+    knob.apply_translation((0.10, 0.45, 1.20))  # the base on the panel, the face at -y
+    panel = trimesh.creation.box((0.6, 0.03, 0.6))
+    panel.apply_translation((0.10, 0.465, 1.20))
+    parts = {"knob": (knob.vertices, knob.faces), "panel": (panel.vertices, panel.faces)}
+    point = InteractionPoint("turn", "Turn the knob", Cylinder(
+        centre=(0.10, 0.4429, 1.20), axis=(0, -1, 0), radius=0.01435, length=0.0142),
+        "pad_to_pad", "right", part="knob", task=Task("turn", angle_deg=90.0))
+    layout = Layout(name="Heathkit knob on a panel",
+                    parts=[Part("knob", "Knob", MESH), Part("panel", "Panel", MESH)],
+                    points=[point])
+    result = analyze(layout, parts)
+    for cell in result.cells:
+        (hand,) = cell.hands
+        assert cell.status != "problem", (cell.manikin, cell.reason)
+        assert not hand.clearance.collides, (cell.manikin, cell.reason)
+        assert "cannot follow" not in _task_finding(hand).reason
+        # The palm stays on the person's side of the panel at every step.
+        assert (hand.motion.wrist[:, 1] < 0.45).all(), cell.manikin
 
 
 def test_a_static_point_behaves_as_before():

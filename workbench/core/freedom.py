@@ -149,11 +149,13 @@ def _solve_free(arm, g_fore_functional, target, stage_q, stage_sw, theta_out):
     n_found = 0
     # Starts per way round: the paper's (the functional hand's frame projected onto the
     # set) and the best of a coarse sweep of the freedom (the basin of a way of holding far
-    # from it: overhand, underhand...); where no search ends inside the limits, a fine sweep.
+    # from it: overhand, underhand...); where no search ends inside the limits, or the best
+    # ends in a joint's limit zone (the coarse starts all in a poor basin: the upper arm
+    # raised 130 deg to pinch a knob at shoulder height), a fine sweep.
     th = np.empty(N_PARAMS)
     pos = np.empty(3)
     for fine in (False, True):
-        if fine and best_inside:
+        if fine and best_inside and best_cost < LIMIT_PENALTY:
             break
         for f in range(2 if flip_ok != 0 else 1):
             flip = f * flip_ok

@@ -331,6 +331,10 @@ def _slide_on_rim(x, dx, free, n_free, cone):
 
 
 _MAX_ITER = 40
+#: After a step that gains, it is taken again, doubled each time, up to this many times
+#: while it keeps gaining: a long, flat valley (the hand's place round a knob against the
+#: forearm's rotation) is crossed in a few iterations instead of crawled.
+_EXTRAPOLATE = 4
 #: The search stops when a step gains less than this fraction of the cost (plus one).
 _CONVERGED = 1e-9
 _STEP = 1e-5
@@ -339,9 +343,9 @@ _STEP = 1e-5
 @njit(cache=_CACHE)
 def _optimise(arm, target, theta0, theta_ref, delta0, flip, free, n_free, theta_out, q_out):
     """Levenberg-Marquardt over the free slots (``free[:n_free]``) and the swivel offset from
-    a start (theta0, delta0); returns (cost, inside the limits, the estimate's swivel) of the
-    best posture, written to theta_out and q_out. A start inside the limits never leaves
-    them."""
+    a start (theta0, delta0); returns (cost, inside the limits, the estimate's swivel, the
+    swivel offset) of the best posture, written to theta_out and q_out. A start inside the
+    limits never leaves them."""
     slots, cone = target.slots, target.cone
     nv = n_free + 1
     x = np.empty(nv)
@@ -400,17 +404,29 @@ def _optimise(arm, target, theta0, theta_ref, delta0, flip, free, n_free, theta_
             if okk and (ink or not inside):
                 ck = _residuals(arm, target, qk, dk, thk, theta_ref, rk)
                 if ck < cost:
-                    gain = cost - ck
-                    for k in range(nv):
-                        x[k] = xk[k]
-                    for i in range(_N_RESIDUALS):
-                        r[i] = rk[i]
-                    q[:] = qk
-                    theta[:] = thk
-                    delta = dk
-                    cost, inside, phi = ck, ink, phik
+                    before = cost
+                    for ext in range(_EXTRAPOLATE + 1):
+                        if ext > 0:  # the step again, doubled, while it gains: a valley
+                            for k in range(nv):
+                                xk[k] = x[k] + dx[k] * 2.0 ** (ext - 1)
+                            _project(xk, free, slots, cone, n_free)
+                            dk = _unpack(xk, free, n_free, theta0, thk)
+                            okk, ink, phik = _posture(arm, target, thk, dk, flip, qk)
+                            if not (okk and (ink or not inside)):
+                                break
+                            ck = _residuals(arm, target, qk, dk, thk, theta_ref, rk)
+                            if ck >= cost:
+                                break
+                        for k in range(nv):
+                            x[k] = xk[k]
+                        for i in range(_N_RESIDUALS):
+                            r[i] = rk[i]
+                        q[:] = qk
+                        theta[:] = thk
+                        delta = dk
+                        cost, inside, phi = ck, ink, phik
                     lam = max(lam / 3.0, 1e-9)
-                    improved = gain > _CONVERGED * (1.0 + cost)
+                    improved = before - cost > _CONVERGED * (1.0 + cost)
                     break
             lam *= 4.0
         if not improved:

@@ -204,18 +204,21 @@ GRASP_FREEDOM: dict[tuple[str, str], GraspFreedom] = {
     **{("hook", kind): GraspFreedom(
         cone_deg=15.0, spin_deg=180.0, flip="axis", slide=True,
         source="as the power grip (an ESTIMATE)") for kind in ("cylinder", "rod", "box")},
-    # A pinched knob is taken from any side around its axis, from either end of it, with
-    # the fingers up to 60 deg from the axis (a knob is short: the fingers come at it
-    # roughly along its axis, curled more or less) and the pinch line up to 15 deg off the
-    # knob's cross-section (the thumb's own mobility). A rod is pinched at any tilt.
+    # A pinched knob is taken from any side around its axis, from the end its axis points
+    # out of (its free face: a fitted axis points away from the part's body, towards the
+    # person; the other end is on the panel), with the fingers up to 60 deg from the axis
+    # (a knob is short: the fingers come at it roughly along its axis, curled more or less)
+    # and the pinch line up to 15 deg off the knob's cross-section (the thumb's own
+    # mobility). The index may be as straight as 35 deg of flexion in all (the pads of a
+    # "coin pinch" of a knob the fingers point at). A rod is pinched at any tilt.
     ("pad_to_pad", "cylinder"): GraspFreedom(
-        around_deg=180.0, spin_deg=60.0, flip="approach", cone_deg=15.0,
-        flex_deg=(-60.0, 15.0),
-        source="any side, either end: geometry; the fingers' tilt (60 deg), the thumb's "
-               "(15 deg) and the index up to 60 deg straighter (a flatter pinch of a knob "
-               "the fingers point at): ESTIMATES"),
+        around_deg=180.0, spin_deg=60.0, cone_deg=15.0,
+        flex_deg=(-90.0, 15.0),
+        source="any side, from its free face: geometry; the fingers' tilt (60 deg), the "
+               "thumb's (15 deg) and the index up to 90 deg straighter (35 deg of flexion in "
+               "all: a flatter pinch of a knob the fingers point at): ESTIMATES"),
     ("lateral_pinch", "cylinder"): GraspFreedom(
-        around_deg=180.0, spin_deg=60.0, flip="approach", cone_deg=15.0,
+        around_deg=180.0, spin_deg=60.0, cone_deg=15.0,
         flex_deg=(-30.0, 15.0),
         source="as the pad-to-pad pinch (ESTIMATES)"),
     ("pad_to_pad", "rod"): GraspFreedom(

@@ -16,6 +16,9 @@ the forearm flipped) takes instead the posture on the step's swivel family neare
 one. Where the next step would put a joint at its limit, a person turning a knob lets go and
 takes it again, and so does the motion (``regrasp``): the most natural grasp of the control
 as it is turned then, from which the turn goes on. A push or a pull cannot be re-grasped.
+A turn also starts as a person takes a knob to turn it: where the resting grasp could not
+finish it within the joint ranges, the hand takes the knob wound up against the turn
+(:func:`_wound_start`).
 
 Product frame, metres and radians inside; the hand's own grasp (fingers as the static
 posture chose them) is kept along the whole motion.
@@ -34,9 +37,16 @@ import numpy as np
 from workbench.core.arm import Arm
 from workbench.core.checks import Settings, joint_limit_bands, joint_limit_severity
 from workbench.core.kinematics import forward_many
-from workbench.core.posture import Solution, Target, solve_many, swivel_postures
+from workbench.core.posture import (
+    Solution,
+    Target,
+    candidate_postures,
+    solution_at,
+    solve_many,
+    swivel_postures,
+)
 from workbench.core.scene import InteractionPoint
-from workbench.core.transforms import is_number, rotation_about
+from workbench.core.transforms import is_number, rotation_about, rotation_angle
 
 __all__ = [
     "JUMP_DEG",
@@ -293,6 +303,10 @@ class Motion:
     elbow: np.ndarray | None = None  # (n, 3)
     wrist: np.ndarray | None = None  # (n, 3)
     grasp: np.ndarray | None = None  # (n, 4, 4)
+    #: How far the hand's grasp at the start is turned from the static posture's (deg, 0:
+    #: it starts as it rests): a turn the resting grasp cannot finish starts "wound up"
+    #: (:func:`follow`), and step 0 is then the motion's own.
+    wound_deg: float = 0.0
 
     def with_world(self, arm: Arm, shoulder2world: np.ndarray) -> Motion:
         """This motion with its joints' positions in the product frame."""
@@ -348,7 +362,7 @@ def _reaches(arm: Arm, q_deg: np.ndarray, grasp: np.ndarray) -> np.ndarray:
 def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray,
            settings: Settings,
            regrasp: Callable[[int], Solution | None] | None = None,
-           obstacles: Obstacles | None = None) -> Motion:
+           obstacles: Obstacles | None = None, target: Target | None = None) -> Motion:
     """The arm at every step of ``path``, from the static posture ``start`` (step 0).
 
     At each step the hand holds the moved control; of the postures that do (the step's
@@ -376,9 +390,17 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
         knob again rather than force a joint to its limit.
     obstacles : Obstacles, optional
         The product as it is at each step (the control moved), to keep the arm clear of.
+    target : Target, optional
+        The static posture's target with the hand's freedom: a round control that the
+        static grasp cannot turn all the way is taken otherwise to start where one serves
+        (:func:`_wound_start`).
     """
     clear = None if obstacles is None else (
         lambda q, i: obstacles.first_clear(np.asarray(q)[None], i) == 0)
+    wound_deg = 0.0
+    if regrasp is not None and path.round:
+        start, wound_deg = _wound_start(arm, path, start, world2shoulder, settings, obstacles,
+                                        target)
     n = len(path)
     h2g = arm.hand2grasp if start.hand2grasp is None else start.hand2grasp
     held = _hand_frame(start, arm)  # the hand frame at progress 0, shoulder frame
@@ -441,7 +463,7 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
         hand2grasp[i] = h2g
     return Motion(path, q, reached, shortfall, severity, collides,
                   joint_limit_bands(q, arm, settings), tuple(regrasps), hand2grasp,
-                  target=target)
+                  target=target, wound_deg=wound_deg)
 
 
 #: A re-grasp must let the turn go on at least this far (deg) before a joint reaches its
@@ -473,22 +495,42 @@ def _lasts(arm: Arm, path: TaskPath, i: int, fresh: Solution, held: np.ndarray,
 _WIND_BACK_DEG = (90.0, 75.0, 60.0, 45.0, 30.0, 15.0)
 
 
+def _turn_sign(path: TaskPath) -> float:
+    return 1.0 if path.progress[-1] >= path.progress[0] else -1.0
+
+
+def _wound_postures(arm: Arm, path: TaskPath, held: Solution, world2shoulder: np.ndarray,
+                    backs_rad, then: np.ndarray | None = None) -> list[Solution]:
+    """The most natural postures holding ``held``'s grasp of a round control turned back
+    against the turn by each of ``backs_rad`` about the control's axis (the hand takes it
+    further round), carried by ``then`` (a step's motion, product frame) if given."""
+    s2w = np.linalg.inv(world2shoulder)
+    hand = s2w @ _hand_frame(held, arm)
+    then = np.eye(4) if then is None else then
+    sign = _turn_sign(path)
+    grasps = [world2shoulder @ then @ path.turned(-sign * b) @ hand @ arm.hand2grasp
+              for b in backs_rad]
+    return solve_many(arm, [Target.from_grasp(g) for g in grasps], adjust=False)
+
+
+def _with_fingers(sol: Solution, arm: Arm, like: Solution) -> Solution:
+    """``sol``, solved for the arm's own grasp frame on a wound hand, with ``like``'s
+    fingers (its hand-to-grasp transform)."""
+    h2g = arm.hand2grasp if like.hand2grasp is None else like.hand2grasp
+    hand = sol.grasp @ np.linalg.inv(arm.hand2grasp)
+    return dataclasses.replace(sol, grasp=hand @ h2g, hand2grasp=h2g)
+
+
 def _wound(arm: Arm, path: TaskPath, i: int, fresh: Solution, world2shoulder: np.ndarray,
            settings: Settings, obstacles) -> Solution:
     """The fresh grasp ``fresh`` of a round control at step ``i`` turned back about the
     control's axis as far as :data:`_WIND_BACK_DEG` allows with no joint at a limit and clear
     of the product (no further than the turn has left to go); ``fresh`` itself if none."""
     left = abs(path.progress[-1] - path.progress[i])
-    sign = 1.0 if path.progress[-1] >= path.progress[0] else -1.0
     backs = [math.radians(b) for b in _WIND_BACK_DEG if math.radians(b) <= left + 1e-9]
     if not backs:
         return fresh
-    h2g = arm.hand2grasp if fresh.hand2grasp is None else fresh.hand2grasp
-    s2w = np.linalg.inv(world2shoulder)
-    hand = _hand_frame(fresh, arm)
-    grasps = [world2shoulder @ path.turned(-sign * b) @ s2w @ hand @ arm.hand2grasp
-              for b in backs]
-    batch = solve_many(arm, [Target.from_grasp(g) for g in grasps], adjust=False)
+    batch = _wound_postures(arm, path, fresh, world2shoulder, backs)
     severity = joint_limit_severity(np.array([s.q for s in batch]), arm, settings)
     fit = [k for k, sol in enumerate(batch) if sol.converged and severity[k] < 2]
     if not fit:
@@ -497,10 +539,106 @@ def _wound(arm: Arm, path: TaskPath, i: int, fresh: Solution, world2shoulder: np
         np.array([batch[k].q for k in fit]), i)
     if first is None:
         return fresh
-    sol = batch[fit[first]]
-    # Solved for the arm's own grasp frame on the wound hand: the fingers as fresh's.
-    hand = sol.grasp @ np.linalg.inv(arm.hand2grasp)
-    return dataclasses.replace(sol, grasp=hand @ h2g, hand2grasp=h2g)
+    return _with_fingers(batch[fit[first]], arm, fresh)
+
+
+def _wound_start(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray,
+                 settings: Settings, obstacles, target: Target | None = None
+                 ) -> tuple[Solution, float]:
+    """How a person takes a round control to turn it ("end-state comfort": people take a
+    control awkwardly at first so as to finish comfortably, Rosenbaum et al. 1990).
+
+    1. As the static posture ``start`` holds it, where the turn's end is then within the
+       joint ranges and clear of the product (and neither end near a limit, unless no wind
+       avoids that).
+    2. Else wound: taken further round against the turn by the least of
+       :data:`_WIND_BACK_DEG` that brings the end within the ranges, the nearest a limit
+       the least.
+    3. Else, with the ``target`` (the hand's freedom), the most natural other grasp whose
+       middle and end are within them (:func:`_grasp_for_turn`).
+    4. Else (a turn longer than the forearm's range) the furthest wind whose start is within
+       them, clear of their bands where one is: the turn goes as far as it can before a
+       re-grasp.
+
+    A start must be clear of the product (``obstacles``). Returns the start and how far its
+    grasp is turned from ``start``'s (deg)."""
+    turn = abs(path.progress[-1] - path.progress[0])
+    backs = [0.0, *sorted(math.radians(b) for b in _WIND_BACK_DEG
+                          if math.radians(b) <= turn + 1e-9)]
+    if len(backs) == 1:
+        return start, 0.0
+    starts = _wound_postures(arm, path, start, world2shoulder, backs[1:])
+    ends = _wound_postures(arm, path, start, world2shoulder, backs, then=path.motions[-1])
+    q = np.array([start.q, *(s.q for s in starts), *(e.q for e in ends)])
+    severity = joint_limit_severity(q, arm, settings)
+    k = len(backs)
+    start_ok = [True] + [s.converged and severity[j + 1] < 2 for j, s in enumerate(starts)]
+    last = len(path) - 1
+    end_ok = [e.converged and severity[k + j] < 2 and _clear_at(obstacles, e.q, last)
+              for j, e in enumerate(ends)]
+    # How near a limit each way of starting puts the start or the end (0 clear of the
+    # bands, 1 near a limit): the least wind that does best.
+    near = [max(int(severity[j]), int(severity[k + j])) for j in range(k)]
+    if end_ok[0] and near[0] == 0:
+        return start, 0.0
+
+    def usable(j: int) -> bool:
+        return start_ok[j] and _clear_at(obstacles, starts[j - 1].q, 0)
+
+    fits = [j for j in range(1, k) if end_ok[j] and (not end_ok[0] or near[j] < near[0])]
+    chosen = next((j for j in sorted(fits, key=lambda j: (near[j], j)) if usable(j)), None)
+    if chosen is None and end_ok[0]:
+        return start, 0.0
+    if chosen is None and target is not None:
+        other = _grasp_for_turn(arm, path, start, target, world2shoulder, settings, obstacles)
+        if other is not None:
+            turned = rotation_angle(other.grasp[:3, :3][None], start.grasp[:3, :3][None])[0]
+            return other, float(np.degrees(turned))
+    if chosen is None:  # the furthest wind whose start is clear of the bands, else near one
+        chosen = next((j for j in sorted(range(1, k), key=lambda j: (int(severity[j]), -j))
+                       if usable(j)), None)
+    if chosen is None:
+        return start, 0.0
+    return _with_fingers(starts[chosen - 1], arm, start), math.degrees(backs[chosen])
+
+
+def _clear_at(obstacles: Obstacles | None, q_deg: np.ndarray, i: int) -> bool:
+    return obstacles is None or obstacles.first_clear(np.asarray(q_deg)[None], i) == 0
+
+
+#: How many of the hand's grasps of a round control (over its freedom, most natural first)
+#: are tried for one with the range for the whole turn: each costs two full-pose solves.
+_TURN_GRASPS = 120
+
+
+def _grasp_for_turn(arm: Arm, path: TaskPath, start: Solution, target: Target,
+                    world2shoulder: np.ndarray, settings: Settings, obstacles
+                    ) -> Solution | None:
+    """The most natural grasp of the control over the hand's whole freedom (every side,
+    tilt, roll and curl: ``candidate_postures``) from which the turn's middle and end are
+    within the joint ranges, the start clear of the product; None if none of the
+    :data:`_TURN_GRASPS` most natural is. For a round control no wind of the static grasp
+    serves: another way of holding it (the fingers pointing otherwise) may."""
+    cand = candidate_postures(arm, target, start, max_swivel_deg=30.0, step_deg=15.0)
+    if len(cand) == 0:
+        return None
+    _, first = np.unique(cand.frame, return_index=True)
+    ks = np.sort(first)[:_TURN_GRASPS]  # each frame's most natural swivel, in cost order
+    sols = [solution_at(arm, start, cand.q_deg[k], cand.hand2grasp(k)) for k in ks]
+    steps = path.motions[[len(path) // 2, len(path) - 1]]
+    grasps = [g for sol in sols
+              for g in _grasps(_hand_frame(sol, arm), steps, world2shoulder, arm.hand2grasp)]
+    later = solve_many(arm, [Target.from_grasp(g) for g in grasps], adjust=False)
+    severity = joint_limit_severity(np.array([s.q for s in later]), arm, settings)
+    fine = (later.converged & (severity < 2)).reshape(-1, 2).all(axis=1)
+    fine &= joint_limit_severity(cand.q_deg[ks], arm, settings) < 2
+    for j in np.flatnonzero(fine):  # the end clear of the product too
+        fine[j] = _clear_at(obstacles, later[2 * j + 1].q, len(path) - 1)
+    fit = np.flatnonzero(fine)
+    if len(fit) == 0:
+        return None
+    pick = 0 if obstacles is None else obstacles.first_clear(cand.q_deg[ks[fit]], 0)
+    return None if pick is None else sols[fit[pick]]
 
 
 def _badness(severity: int, collides: bool) -> tuple:

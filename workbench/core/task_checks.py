@@ -55,7 +55,7 @@ def judge_motion(point, manikin, side, arm: Arm, sol: Solution, target: Target, 
     w2s, s2w = manikin.world2shoulder(side), manikin.shoulder2world(side)
 
     moving = None if world is None else _MovingControl(world, volumes, point.part, path, arm,
-                                                        s2w)
+                                                        s2w, point.held_parts(side))
 
     taken: list[Solution | None] = []
 
@@ -72,7 +72,8 @@ def judge_motion(point, manikin, side, arm: Arm, sol: Solution, target: Target, 
         moved = moved_target(target, w2s @ path.motions[i] @ s2w)
         return take_afresh(moved, None if moving is None else lambda q: moving.clear(q, i))
     motion = follow(arm, path, sol, w2s, settings,
-                    regrasp=regrasp if path.kind == "turn" else None, obstacles=moving)
+                    regrasp=regrasp if path.kind == "turn" else None, obstacles=moving,
+                    target=target)
     return (motion.with_world(arm, s2w),
             _motion_finding(manikin, side, arm, motion, moving, settings, names))
 
@@ -82,11 +83,14 @@ class _MovingControl:
     a knob turns or a throttle slides (the layouts give every control its own part), the
     rest stands still. The arm at step ``i`` is checked against the rest as it is and
     against the control's part carried back by the step's motion ``M_i^-1``, where the part
-    is at rest: the same relative position."""
+    is at rest: the same relative position. ``contact``: the parts the hand touches as it
+    operates the control (``InteractionPoint.held_parts``), no obstacle for it, as for the
+    static posture: in a two-handed task, the bottle the other hand holds."""
 
     def __init__(self, world, volumes, part: str | None, path: TaskPath, arm: Arm,
-                 s2w: np.ndarray):
-        self.volumes, self.part, self.path, self.arm = volumes, part, path, arm
+                 s2w: np.ndarray, contact: tuple[str, ...] = ()):
+        self.volumes, self.path, self.arm = volumes, path, arm
+        self.contact = tuple(dict.fromkeys((*(() if part is None else (part,)), *contact)))
         self.rot, self.at = s2w[:3, :3], s2w[:3, 3]
         self.rest = world if part is None else world.without((part,))
         self.control = None if part is None else world.only((part,))
@@ -110,10 +114,10 @@ class _MovingControl:
         """``motion.Obstacles``: the first of the postures clear of the product at step
         ``i``, or None."""
         for k, pose in enumerate(self._arms(q_deg)):
-            if self.rest.arm_collides(*pose, self.volumes, self.part):
+            if self.rest.arm_collides(*pose, self.volumes, self.contact):
                 continue
             if self.control is None or not self.control.arm_collides(
-                    *self._carried_back(pose, i), self.volumes, self.part):
+                    *self._carried_back(pose, i), self.volumes, self.contact):
                 return k
         return None
 
@@ -124,11 +128,11 @@ class _MovingControl:
         """The clearance of the posture at step ``i``: to the rest, or, where the arm is
         clear of the rest, to the moving control."""
         (pose,) = self._arms(np.asarray(q_deg)[None])
-        c = self.rest.arm_clearance(*pose, self.volumes, self.part)
+        c = self.rest.arm_clearance(*pose, self.volumes, self.contact)
         if c.collides or self.control is None:
             return c
         mine = self.control.arm_clearance(*self._carried_back(pose, i), self.volumes,
-                                          self.part)
+                                          self.contact)
         return mine if mine.collides else c
 
 
@@ -151,7 +155,9 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
                                                          frames.wrist, strict=True)])
     # Step 0 is the static posture, judged by the hand's other findings: the motion's are
     # what the task adds (a joint or a collision already a problem there is not repeated).
-    moved = np.arange(len(path)) > 0
+    # A hand that took the control wound up starts in a posture of its own, judged here.
+    static = motion.wound_deg == 0.0
+    moved = (np.arange(len(path)) > 0) | (not static)
     problems, warnings = [], []
     if (i := _first(moved & ~motion.reached)) is not None:
         # As for a static posture: out of reach only if the grasp point itself is; else it
@@ -164,7 +170,7 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
                          else f"the hand cannot follow the control within the joint ranges "
                               f"{path.at(i)}"))
     for level, bucket in ((2, problems), (1, warnings)):
-        if motion.limit_severity[0] >= level:
+        if static and motion.limit_severity[0] >= level:
             continue
         if (i := _first(moved & (motion.limit_severity == level))) is not None:
             worst_limit = next(f for f in joint_limit_findings(motion.q_deg[i], arm, settings)
@@ -177,12 +183,12 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
     for bucket, score in ((problems, settings.rula_problem_score),
                           (warnings, settings.rula_warning_score)):
         over = moved & (rula >= score)
-        if rula[0] < score and over.sum() >= held:
+        if (not static or rula[0] < score) and over.sum() >= held:
             i = _first(over)
             bucket.append((i, f"RULA arm and wrist score {rula[i]} from {path.at(i)}, "
                               f"over {over.sum()} of its {len(path) - 1} steps"))
             break
-    if moving is not None and not motion.collides[0] and (
+    if moving is not None and not (static and motion.collides[0]) and (
             i := _first(moved & motion.collides)) is not None:
         c = moving.clearance(motion.q_deg[i], i)
         if c.collides:
@@ -204,12 +210,16 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
         "joint_ranges_deg": {n: [round(float(a), 1), round(float(b), 1)]
                              for n, (a, b) in zip(JOINT_NAMES, lo_hi, strict=True)},
         "worst_rula": int(rula.max()),
+        "wound_deg": round(motion.wound_deg, 1),
     }
+    # How the hand took the control, where not as the static posture holds it.
+    wound = (f"; the hand takes it {motion.wound_deg:.0f} deg round from its static grasp "
+             "to start, for the range the turn needs" if not static else "")
     if problems or warnings:
         severity, items = ("problem", problems) if problems else ("warning", warnings)
         items.sort()
         figures["worst_at"] = round(path.shown(items[0][0]), 1)
         return Finding("task", severity, f"{path.travel}: "
-                       + "; ".join(text for _, text in items), figures)
+                       + "; ".join(text for _, text in items) + wound, figures)
     return Finding("task", "ok", f"{path.travel}: within reach and the joint ranges "
-                                 "throughout", figures)
+                                 f"throughout{wound}", figures)
