@@ -1,6 +1,7 @@
 """Reach, joint-limit and RULA checks of single postures."""
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from workbench.core.checks import (
     reach_finding,
     rula_finding,
     rula_score,
+    upper_arm_finding,
     worst,
 )
 from workbench.core.kinematics import forward
@@ -70,6 +72,24 @@ def test_upper_arm_extension_and_abduction():
     # Raised 60 deg out to the side: 45-90 band (3), +1 for abduction.
     s = score(shoulder_abduction=60, elbow_flexion=90)
     assert s.upper_arm_abduction_deg == pytest.approx(60, abs=1) and s.upper_arm == 4
+
+
+@pytest.mark.parametrize(("behind_deg", "expected"), [(10, "ok"), (30, "warning"),
+                                                      (55, "problem")])
+def test_an_upper_arm_swung_behind_the_body_is_iso_11226s_retroflexion(behind_deg, expected):
+    """ISO 11226 rates upper-arm retroflexion not acceptable: the elbow swung back in the
+    sagittal plane by 10, 30 and 55 deg (y forward, z up: the elbow at (0, -sin a, -cos a)),
+    counted from 20 deg, a problem beyond 45."""
+    a = math.radians(behind_deg)
+    finding = upper_arm_finding(0.3 * np.array([0.0, -math.sin(a), -math.cos(a)]))
+    assert finding.severity == expected, finding.reason
+    assert finding.figures["upper_arm_retroflexion_deg"] == pytest.approx(behind_deg, abs=0.1)
+    if expected != "ok":
+        assert f"{behind_deg} deg behind the body" in finding.reason
+    # Out to the side and a little back is abduction, not retroflexion: 6 deg behind.
+    side = upper_arm_finding(0.3 * np.array([1.0, -0.1, 0.0]) / math.hypot(1.0, 0.1))
+    assert side.figures["upper_arm_retroflexion_deg"] == pytest.approx(5.7, abs=0.1)
+    assert "behind" not in side.reason
 
 
 @pytest.mark.parametrize(("elbow", "expected"), [(30, 2), (80, 1), (130, 2)])

@@ -106,6 +106,14 @@ class Settings:
               "operation only)")
     upper_arm_problem_elevation_deg: float = _setting(
         90.0, "an upper arm raised more than this (above the shoulder) is a problem")
+    #: ISO 11226 (2000) 4.3.2 rates upper-arm retroflexion (the elbow behind the trunk)
+    #: not acceptable: counted from RULA's first extension band (20 deg behind the frontal
+    #: plane), a warning (the tool knows no durations), a problem when marked (beyond 45).
+    upper_arm_retroflexion_warning_deg: float = _setting(
+        20.0, "an upper arm swung further than this behind the body is a warning (ISO 11226: "
+              "retroflexion)")
+    upper_arm_retroflexion_problem_deg: float = _setting(
+        45.0, "an upper arm swung further than this behind the body is a problem")
     #: A clearance below this (and above zero) between an arm segment and a part: warning.
     clearance_warning_mm: float = _setting(
         10.0, "an arm segment closer than this to a part is a warning")
@@ -332,13 +340,22 @@ def upper_arm_finding(elbow, settings: Settings = Settings()) -> Finding:
     vertical): up to 60 deg acceptable (with a holding-time limit from 20 deg), beyond 60 deg
     not acceptable for a held posture (a warning: the tool knows no durations), beyond
     ``settings.upper_arm_problem_elevation_deg`` (the hand above the shoulder) a problem.
+    Retroflexion, the elbow behind the trunk (its angle behind the frontal plane), is not
+    acceptable either: beyond ``upper_arm_retroflexion_warning_deg`` a warning, beyond
+    ``upper_arm_retroflexion_problem_deg`` a problem; the worse of the two is the finding.
 
-    ``elbow``: the elbow in the arm's shoulder frame (metres; either arm's frame, the
-    elevation does not depend on the side)."""
+    ``elbow``: the elbow in the arm's shoulder frame (metres, y forward; either arm's frame,
+    neither angle depends on the side)."""
     u = np.asarray(elbow, dtype=float)
     u = u / max(np.linalg.norm(u), 1e-12)
     elevation = math.degrees(math.acos(max(-1.0, min(1.0, -u[2]))))
-    figures = {"upper_arm_elevation_deg": round(elevation, 1)}
+    behind = math.degrees(math.asin(max(0.0, min(1.0, -u[1]))))
+    figures = {"upper_arm_elevation_deg": round(elevation, 1),
+               "upper_arm_retroflexion_deg": round(behind, 1)}
+    if behind > settings.upper_arm_retroflexion_problem_deg:
+        return Finding("upper_arm", "problem",
+                       f"upper arm swung {behind:.0f} deg behind the body: retroflexion is not "
+                       "acceptable (ISO 11226)", figures)
     if elevation > settings.upper_arm_problem_elevation_deg:
         return Finding("upper_arm", "problem",
                        f"upper arm raised above the shoulder ({elevation:.0f} deg): not "
@@ -347,6 +364,11 @@ def upper_arm_finding(elbow, settings: Settings = Settings()) -> Finding:
         return Finding("upper_arm", "warning",
                        f"upper arm raised {elevation:.0f} deg: ISO 11226 accepts it only for "
                        "brief, occasional operation, not held", figures)
+    if behind > settings.upper_arm_retroflexion_warning_deg:
+        return Finding("upper_arm", "warning",
+                       f"upper arm swung {behind:.0f} deg behind the body: ISO 11226 rates "
+                       "retroflexion not acceptable held (brief, occasional operation only)",
+                       figures)
     return Finding("upper_arm", "ok", f"upper arm raised {elevation:.0f} deg", figures)
 
 
