@@ -367,3 +367,33 @@ def test_a_manikin_standing_in_the_product_flags_every_cell_of_hers():
     assert doc["placements"]["5F"]["status"] == "problem"
     assert doc["placements"]["95M"]["status"] == "ok"
     assert doc["cells"][0]["placement"][0]["code"] == "body"
+
+
+def test_a_collision_free_postures_grasp_choice_is_its_own():
+    """Where the hand takes a collision-free posture instead of the natural one, what the
+    results say it chose of the hand's freedom (around, tilt, spin, curl, which way round)
+    is that posture's: the admissible grasp frame of its parameters is the frame it holds.
+    Before, it was the natural posture's."""
+    from workbench.core import freedom
+    from workbench.core.targets import _as_arrays
+
+    layout = load_layout(SAMPLES / "operation_panel.json")
+    result = analyze(layout, load_layout_geometry(layout))
+    checked = 0
+    for c in result.cells:
+        point = layout.point(c.point)
+        manikin = next(m for m in result.manikins if m.id == c.manikin)
+        for hand in c.hands:
+            if hand.resolved is None or not hand.resolved.found or hand.arm.side != "right" \
+                    or hand.solution.freedom_theta is None:
+                continue
+            _, (target,) = cell_module.candidates(point, manikin, 0, hand.hand, {})
+            rows = _as_arrays([target], "right").freedom_targets(np.zeros(1, dtype=int))
+            rot, pos = np.empty((1, 3, 3)), np.empty((1, 3))
+            freedom.grasp_frames_batch(rows, np.array([hand.solution.flip_code]),
+                                       hand.solution.freedom_theta[None], rot, pos)
+            np.testing.assert_allclose(rot[0], hand.solution.grasp[:3, :3], atol=1e-6)
+            np.testing.assert_allclose(pos[0], hand.solution.grasp[:3, 3], atol=1e-6)
+            assert hand.solution.grasp_choice["flipped"] == (hand.solution.flip_code != 0)
+            checked += 1
+    assert checked >= 3

@@ -16,7 +16,7 @@ from workbench.core import swivel
 from workbench.core._posture_frames import _flexed_hand2grasp, _forward_points, _swivel_deg
 from workbench.core.arm import JOINT_NAMES, Arm
 from workbench.core.kinematics import mirror_rotation
-from workbench.core.solutions import AT_LIMIT_TOL_RAD, Solution
+from workbench.core.solutions import AT_LIMIT_TOL_RAD, Solution, grasp_choice_of
 from workbench.core.targets import Target, _as_arrays
 from workbench.core.transforms import MIRROR_X, check_finite, rotation_angle
 
@@ -56,6 +56,8 @@ class Candidates:
     frame: np.ndarray  # (m,): which grasp frame of the grid (same frame, same hand)
     arm: Arm = None
     pivot: np.ndarray = None  # the knuckle the curl turns about (hand frame)
+    theta: np.ndarray = None  # (m, 6): each candidate's freedom parameters (engine frame)
+    flip: np.ndarray = None  # (m,): each candidate's flip code
 
     def hand2grasp(self, k: int) -> np.ndarray:
         """Candidate k's hand-to-grasp transform (its fingers as it has them)."""
@@ -65,6 +67,12 @@ class Candidates:
 
     def __len__(self) -> int:
         return len(self.cost)
+
+    def solution(self, k: int, base: Solution) -> Solution:
+        """Candidate k as the solution of ``base``'s target (:func:`solution_at`): its
+        posture, its fingers, and what it chose of the hand's freedom."""
+        return solution_at(self.arm, base, self.q_deg[k], self.hand2grasp(k),
+                           choice=(self.theta[k], int(self.flip[k]), float(self.cost[k])))
 
 
 def _slot_grid(kind: int, lo: float, hi: float, chosen: float, periodic_steps: int,
@@ -147,14 +155,17 @@ def candidate_postures(arm: Arm, target: Target, solution: Solution,
         swivel_change_deg=(sw - chosen_sw + 180.0) % 360.0 - 180.0,
         turn_deg=turn, slide_mm=(thetas[ki, _freedom.SLIDE] - chosen[_freedom.SLIDE]) * 1000,
         flipped=flip_of[ki] != chosen_flip, flex=thetas[ki, _freedom.FLEX], arm=arm,
-        pivot=t.flex_pivot[0].copy(), frame=ki)
+        pivot=t.flex_pivot[0].copy(), frame=ki, theta=thetas[ki], flip=flip_of[ki])
 
 
-def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None) -> Solution:
+def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None,
+                choice: tuple | None = None) -> Solution:
     """The solution of another in-limit posture ``q_deg`` of the same target (a collision-free
     one from :func:`candidate_postures`, exact on an admissible grasp frame, its hand
     ``hand2grasp``: the candidate's): its frames by the forward kinematics, ``base``'s
-    stages (how the algorithm got to the natural one)."""
+    stages (how the algorithm got to the natural one). ``choice``: ``(theta, flip code,
+    cost)`` of the hand's freedom that gives that grasp frame (``Candidates.solution``);
+    without it the solution keeps ``base``'s."""
     q = np.radians(np.asarray(q_deg, dtype=float))
     h2g = arm.hand2grasp if hand2grasp is None else np.asarray(hand2grasp, dtype=float)
     elbow, wrist, grasp = _forward_points(arm, q[None], h2g[None])
@@ -166,8 +177,13 @@ def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None) -> Solution:
         grasp = grasp.copy()
         grasp[:, :3, :3] = mirror_rotation(grasp[:, :3, :3])
         grasp[:, :3, 3] = grasp[:, :3, 3] @ MIRROR_X
+    chosen = {}
+    if choice is not None:
+        theta, flip, cost = choice
+        chosen = {"freedom_theta": np.array(theta, dtype=float), "flip_code": int(flip),
+                  "cost": float(cost), "grasp_choice": grasp_choice_of(theta, flip, arm.side)}
     return dataclasses.replace(
         base, q=np.degrees(q), elbow=elbow[0], wrist=wrist[0], grasp=grasp[0],
         swivel_deg=swivel_deg,
         joints_at_limit=tuple(n for n, m in zip(JOINT_NAMES, at_limit, strict=True) if m),
-        note="", hand2grasp=h2g)
+        note="", hand2grasp=h2g, **chosen)

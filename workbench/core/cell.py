@@ -127,7 +127,8 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
             if resolved.found:
                 natural = Natural(sol, to_world(s2w, sol.elbow), to_world(s2w, sol.wrist),
                                   s2w @ sol.grasp, clearance)
-                sol = solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp)
+                sol = solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp,
+                                  resolved.choice)
                 clearance = resolved.clearance
     elbow, wrist = to_world(s2w, sol.elbow), to_world(s2w, sol.wrist)
     grasp = s2w @ sol.grasp
@@ -176,8 +177,8 @@ def _take_afresh(point, manikin, side, arm: Arm, world, volumes, settings: Setti
         if clear is None or not fresh.converged or clear(fresh.q):
             return fresh
         resolved = _resolve(point, manikin, side, arm, fresh, target, world, volumes, settings)
-        return solution_at(arm, fresh, resolved.q_deg, resolved.hand2grasp) \
-            if resolved.found else fresh
+        return solution_at(arm, fresh, resolved.q_deg, resolved.hand2grasp,
+                           resolved.choice) if resolved.found else fresh
 
     return take
 
@@ -395,7 +396,8 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
         return Resolved(True, f"a posture clear of it exists with {_describe(cand, k)}", q,
                         elbow, wrist, float(cand.swivel_change_deg[k]),
                         float(cand.turn_deg[k]), moved, c, cand.hand2grasp(k),
-                        search.queries, exhausted)
+                        search.queries, exhausted,
+                        choice=(cand.theta[k], int(cand.flip[k]), float(cand.cost[k])))
     if exhausted:
         what = ("the live drag's search budget; the full analysis searches further"
                 if max_checks < _MAX_CHECKS else "the search's budget")

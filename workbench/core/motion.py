@@ -41,7 +41,6 @@ from workbench.core.posture import (
     Solution,
     Target,
     candidate_postures,
-    solution_at,
     solve_many,
     swivel_postures,
 )
@@ -624,7 +623,7 @@ def _grasp_for_turn(arm: Arm, path: TaskPath, start: Solution, target: Target,
         return None
     _, first = np.unique(cand.frame, return_index=True)
     ks = np.sort(first)[:_TURN_GRASPS]  # each frame's most natural swivel, in cost order
-    sols = [solution_at(arm, start, cand.q_deg[k], cand.hand2grasp(k)) for k in ks]
+    sols = [cand.solution(k, start) for k in ks]
     steps = path.motions[[len(path) // 2, len(path) - 1]]
     grasps = [g for sol in sols
               for g in _grasps(_hand_frame(sol, arm), steps, world2shoulder, arm.hand2grasp)]

@@ -71,6 +71,9 @@ class Resolved:
     hand2grasp: np.ndarray | None = None  # the posture's hand (fingers as it has them)
     checked: int = 0  # collision queries the search made
     exhausted: bool = False  # it stopped for its budget, not for having found the best
+    #: What the posture chose of the hand's freedom: (theta, flip code, cost), as
+    #: ``candidates.solution_at`` takes it; None where the search found none.
+    choice: tuple | None = None
 
     def to_dict(self) -> dict:
         if not self.found:

@@ -14,7 +14,8 @@ import numpy as np
 from workbench.core import freedom as _freedom
 from workbench.core.arm import JOINT_NAMES
 
-__all__ = ["AT_LIMIT_TOL_RAD", "STAGE_NAMES", "Solution", "SolutionBatch", "StagePosture"]
+__all__ = ["AT_LIMIT_TOL_RAD", "STAGE_NAMES", "Solution", "SolutionBatch", "StagePosture",
+           "grasp_choice_of"]
 
 STAGE_NAMES = (
     "sensorimotor estimate",
@@ -93,6 +94,21 @@ class Solution:
         raise KeyError(f"no stage {name!r}; stages are {[s.name for s in self.stages]}")
 
 
+def grasp_choice_of(theta: np.ndarray, flip: int, side: str) -> dict:
+    """What the hand's freedom chose, for people (degrees, millimetres): ``theta`` the
+    engine's parameters (right-arm frame, ``freedom``'s slots), ``flip`` its flip code."""
+    th = np.asarray(theta, dtype=float)
+    if side == "left":  # the target's own sense of rotation (M R D reverses it)
+        th = th * [-1.0, 1.0, -1.0, -1.0, 1.0, 1.0]
+    return {"around_deg": round(float(np.degrees(th[_freedom.AROUND])), 2),
+            "tilt_deg": round(float(np.degrees(np.hypot(th[_freedom.TILT_Y],
+                                                        th[_freedom.TILT_Z]))), 2),
+            "spin_deg": round(float(np.degrees(th[_freedom.SPIN])), 2),
+            "slide_mm": round(float(th[_freedom.SLIDE]) * 1000.0, 1),
+            "finger_curl_deg": round(float(np.degrees(th[_freedom.FLEX])), 2),
+            "flipped": bool(flip != 0)}
+
+
 @dataclass(frozen=True)
 class SolutionBatch(Sequence):
     """Many solutions as arrays (``solve_many``); indexing gives a :class:`Solution`."""
@@ -131,15 +147,7 @@ class SolutionBatch(Sequence):
         th = self.freedom_theta[i] if self.freedom_theta is not None else None
         if th is None or np.isnan(th[0]):
             return {}
-        if self.side == "left":  # the target's own sense of rotation (M R D reverses it)
-            th = th * [-1.0, 1.0, -1.0, -1.0, 1.0, 1.0]
-        return {"around_deg": round(float(np.degrees(th[_freedom.AROUND])), 2),
-                "tilt_deg": round(float(np.degrees(np.hypot(th[_freedom.TILT_Y],
-                                                            th[_freedom.TILT_Z]))), 2),
-                "spin_deg": round(float(np.degrees(th[_freedom.SPIN])), 2),
-                "slide_mm": round(float(th[_freedom.SLIDE]) * 1000.0, 1),
-                "finger_curl_deg": round(float(np.degrees(th[_freedom.FLEX])), 2),
-                "flipped": bool(self.flipped[i] != 0)}
+        return grasp_choice_of(th, int(self.flipped[i]), self.side)
 
     def note(self, i: int) -> str:
         """Where two distinct postures are about as natural (``freedom.AMBIGUOUS_COST``):
