@@ -347,6 +347,25 @@ def test_collada_unit_is_applied(converted, tmp_path):
         load_mesh(odd)
 
 
+def test_a_collada_declaring_an_unknown_encoding_loads_or_fails_with_its_message(converted,
+                                                                               tmp_path):
+    """The mesh campaign's seed 98, case 1493: a digit inserted into the XML declaration
+    (``encoding="UTF-8-0"``) made the unit sniffing raise LookupError out of load_mesh. The
+    file is read (pymeshlab's own XML reader) or refused with a MeshError naming it."""
+    dae = converted["dae"].read_text()
+    odd = tmp_path / "knob_encoding.dae"
+    odd.write_text(dae.replace('encoding="UTF-8"', 'encoding="UTF-8-0"', 1)
+                   if 'encoding="UTF-8"' in dae else
+                   '<?xml version="1.0" encoding="UTF-8-0"?>\n' + dae.split("?>", 1)[-1])
+    assert 'encoding="UTF-8-0"' in odd.read_text()
+    try:
+        loaded = load_mesh(odd)
+    except MeshError as exc:
+        assert str(exc).startswith(str(odd))
+    else:
+        assert len(loaded.parts[0].faces) == KNOB_FACES
+
+
 @pytest.mark.parametrize(
     ("spelling", "canonical"),
     [("mm", "mm"), ("Millimetres", "mm"), ("millimeters", "mm"), ("CM", "cm"),

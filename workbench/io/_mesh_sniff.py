@@ -437,8 +437,9 @@ def collada_asset(path: pathlib.Path) -> tuple[float | None, str | None]:
     Returns
     -------
     metres_per_unit : float or None
-        None when the file has no ``<unit>`` (or is not readable XML: pymeshlab will then
-        report the real problem).
+        None when the file has no ``<unit>`` (or is not readable XML, or its declaration
+        names an encoding Python does not know: pymeshlab will then report the real
+        problem).
     up_axis : str or None
         ``"Y_UP"``, ``"Z_UP"`` or ``"X_UP"`` when stated.
     """
@@ -453,7 +454,7 @@ def collada_asset(path: pathlib.Path) -> tuple[float | None, str | None]:
                 up_axis = element.text.strip()
             elif tag == "asset":
                 break
-    except (ET.ParseError, ValueError):
+    except (ET.ParseError, ValueError, LookupError):  # LookupError: an unknown encoding
         return None, None
     return meter, up_axis
 
