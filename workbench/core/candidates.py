@@ -20,7 +20,8 @@ from workbench.core.solutions import AT_LIMIT_TOL_RAD, Solution, grasp_choice_of
 from workbench.core.targets import Target, _as_arrays
 from workbench.core.transforms import MIRROR_X, check_finite, rotation_angle
 
-__all__ = ["Candidates", "candidate_postures", "solution_at", "swivel_postures"]
+__all__ = ["Candidates", "FreedomChoice", "candidate_postures", "solution_at",
+           "swivel_postures"]
 
 
 def swivel_postures(arm: Arm, grasp, swivel_deg) -> tuple[np.ndarray, np.ndarray]:
@@ -37,6 +38,16 @@ def swivel_postures(arm: Arm, grasp, swivel_deg) -> tuple[np.ndarray, np.ndarray
     inside = np.zeros(len(sw), dtype=bool)
     swivel.swivel_postures_batch(arm.kernel, pos, np.ascontiguousarray(rot), sw, q, inside)
     return np.degrees(q), inside
+
+
+@dataclass(frozen=True)
+class FreedomChoice:
+    """What a posture chose of the hand's freedom: its parameters (the engine's right-arm
+    frame, ``freedom``'s slots), its flip code and its naturalness cost."""
+
+    theta: np.ndarray
+    flip: int
+    cost: float
 
 
 @dataclass(frozen=True)
@@ -68,11 +79,14 @@ class Candidates:
     def __len__(self) -> int:
         return len(self.cost)
 
+    def choice(self, k: int) -> FreedomChoice:
+        """What candidate k chose of the hand's freedom."""
+        return FreedomChoice(self.theta[k], int(self.flip[k]), float(self.cost[k]))
+
     def solution(self, k: int, base: Solution) -> Solution:
         """Candidate k as the solution of ``base``'s target (:func:`solution_at`): its
         posture, its fingers, and what it chose of the hand's freedom."""
-        return solution_at(self.arm, base, self.q_deg[k], self.hand2grasp(k),
-                           choice=(self.theta[k], int(self.flip[k]), float(self.cost[k])))
+        return solution_at(self.arm, base, self.q_deg[k], self.hand2grasp(k), self.choice(k))
 
 
 def _slot_grid(kind: int, lo: float, hi: float, chosen: float, periodic_steps: int,
@@ -159,13 +173,13 @@ def candidate_postures(arm: Arm, target: Target, solution: Solution,
 
 
 def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None,
-                choice: tuple | None = None) -> Solution:
+                choice: FreedomChoice | None = None) -> Solution:
     """The solution of another in-limit posture ``q_deg`` of the same target (a collision-free
     one from :func:`candidate_postures`, exact on an admissible grasp frame, its hand
     ``hand2grasp``: the candidate's): its frames by the forward kinematics, ``base``'s
-    stages (how the algorithm got to the natural one). ``choice``: ``(theta, flip code,
-    cost)`` of the hand's freedom that gives that grasp frame (``Candidates.solution``);
-    without it the solution keeps ``base``'s."""
+    stages (how the algorithm got to the natural one). ``choice``: what of the hand's
+    freedom gives that grasp frame (``Candidates.choice``); without it the solution keeps
+    ``base``'s."""
     q = np.radians(np.asarray(q_deg, dtype=float))
     h2g = arm.hand2grasp if hand2grasp is None else np.asarray(hand2grasp, dtype=float)
     elbow, wrist, grasp = _forward_points(arm, q[None], h2g[None])
@@ -179,9 +193,9 @@ def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None,
         grasp[:, :3, 3] = grasp[:, :3, 3] @ MIRROR_X
     chosen = {}
     if choice is not None:
-        theta, flip, cost = choice
-        chosen = {"freedom_theta": np.array(theta, dtype=float), "flip_code": int(flip),
-                  "cost": float(cost), "grasp_choice": grasp_choice_of(theta, flip, arm.side)}
+        chosen = {"freedom_theta": np.array(choice.theta, dtype=float),
+                  "flip_code": choice.flip, "cost": choice.cost,
+                  "grasp_choice": grasp_choice_of(choice.theta, choice.flip, arm.side)}
     return dataclasses.replace(
         base, q=np.degrees(q), elbow=elbow[0], wrist=wrist[0], grasp=grasp[0],
         swivel_deg=swivel_deg,

@@ -397,7 +397,7 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
                         elbow, wrist, float(cand.swivel_change_deg[k]),
                         float(cand.turn_deg[k]), moved, c, cand.hand2grasp(k),
                         search.queries, exhausted,
-                        choice=(cand.theta[k], int(cand.flip[k]), float(cand.cost[k])))
+                        choice=cand.choice(k))
     if exhausted:
         what = ("the live drag's search budget; the full analysis searches further"
                 if max_checks < _MAX_CHECKS else "the search's budget")

@@ -566,20 +566,27 @@ def _wound_start(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.n
                           if math.radians(b) <= turn + 1e-9)]
     if len(backs) == 1:
         return start, 0.0
-    starts = _wound_postures(arm, path, start, world2shoulder, backs[1:])
+    k, last = len(backs), len(path) - 1
     ends = _wound_postures(arm, path, start, world2shoulder, backs, then=path.motions[-1])
-    q = np.array([start.q, *(s.q for s in starts), *(e.q for e in ends)])
-    severity = joint_limit_severity(q, arm, settings)
-    k = len(backs)
-    start_ok = [True] + [s.converged and severity[j + 1] < 2 for j, s in enumerate(starts)]
-    last = len(path) - 1
-    end_ok = [e.converged and severity[k + j] < 2 and _clear_at(obstacles, e.q, last)
-              for j, e in enumerate(ends)]
+    end_severity = joint_limit_severity(np.array([e.q for e in ends]), arm, settings)
+
+    def end_fits(j: int) -> bool:
+        return (ends[j].converged and end_severity[j] < 2
+                and _clear_at(obstacles, ends[j].q, last))
+
+    natural_fits = end_fits(0)
+    start_severity = [int(joint_limit_severity(start.q[None], arm, settings)[0])]
+    if natural_fits and max(start_severity[0], int(end_severity[0])) == 0:
+        return start, 0.0  # the usual case: no wound start is solved
+    starts = _wound_postures(arm, path, start, world2shoulder, backs[1:])
+    start_severity += joint_limit_severity(np.array([s.q for s in starts]), arm,
+                                           settings).tolist()
+    start_ok = [True] + [s.converged and start_severity[j + 1] < 2
+                         for j, s in enumerate(starts)]
+    end_ok = [natural_fits, *(end_fits(j) for j in range(1, k))]
     # How near a limit each way of starting puts the start or the end (0 clear of the
     # bands, 1 near a limit): the least wind that does best.
-    near = [max(int(severity[j]), int(severity[k + j])) for j in range(k)]
-    if end_ok[0] and near[0] == 0:
-        return start, 0.0
+    near = [max(start_severity[j], int(end_severity[j])) for j in range(k)]
 
     def usable(j: int) -> bool:
         return start_ok[j] and _clear_at(obstacles, starts[j - 1].q, 0)
@@ -594,7 +601,7 @@ def _wound_start(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.n
             turned = rotation_angle(other.grasp[:3, :3][None], start.grasp[:3, :3][None])[0]
             return other, float(np.degrees(turned))
     if chosen is None:  # the furthest wind whose start is clear of the bands, else near one
-        chosen = next((j for j in sorted(range(1, k), key=lambda j: (int(severity[j]), -j))
+        chosen = next((j for j in sorted(range(1, k), key=lambda j: (start_severity[j], -j))
                        if usable(j)), None)
     if chosen is None:
         return start, 0.0

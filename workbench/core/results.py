@@ -13,6 +13,7 @@ import numpy as np
 
 from workbench import __version__
 from workbench.core.arm import JOINT_NAMES, Arm
+from workbench.core.candidates import FreedomChoice
 from workbench.core.checks import (
     SEVERITIES,
     Finding,
@@ -71,9 +72,9 @@ class Resolved:
     hand2grasp: np.ndarray | None = None  # the posture's hand (fingers as it has them)
     checked: int = 0  # collision queries the search made
     exhausted: bool = False  # it stopped for its budget, not for having found the best
-    #: What the posture chose of the hand's freedom: (theta, flip code, cost), as
-    #: ``candidates.solution_at`` takes it; None where the search found none.
-    choice: tuple | None = None
+    #: What the posture chose of the hand's freedom (``candidates.FreedomChoice``, as
+    #: ``candidates.solution_at`` takes it); None where the search found none.
+    choice: FreedomChoice | None = None
 
     def to_dict(self) -> dict:
         if not self.found:
