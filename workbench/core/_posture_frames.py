@@ -46,7 +46,7 @@ def _forward_points(arm: Arm, q: np.ndarray, hand2grasp: np.ndarray | None = Non
     ``hand2grasp`` (m, 4, 4) each posture's own (fingers curled by a grasp's freedom)."""
     m = len(q)
     elbow, wrist, grasp = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 4, 4))
-    if hand2grasp is None:
+    if hand2grasp is None or (hand2grasp == arm.hand2grasp).all():  # the arm's own hand
         swivel.forward_batch(arm.kernel, np.ascontiguousarray(q), elbow, wrist, grasp)
         return elbow, wrist, grasp
     swivel.forward_batch(arm.kernel.bare_hand(), np.ascontiguousarray(q), elbow, wrist,

@@ -289,22 +289,32 @@ def solve_many(arm: Arm, targets, adjust: bool = True) -> SolutionBatch:
         stage_q[:, idx], stage_sw[:, idx], feasible[idx] = res
     # Each target's hand: the arm's, or with the fingers curled as the freedom chose.
     h2g = _flexed_hand2grasp(arm, theta, t.flex_pivot)
+    # The frames of stages 1-3 in one pass; stage 3's errors say where stage 4 must run,
+    # and only its postures are taken forward again.
+    elbows, wrists, grasps = _forward_points(arm, stage_q.reshape(-1, 7),
+                                             np.concatenate([h2g] * 3, 0))
+    elbows, wrists, grasps = (elbows.reshape(3, n, 3), wrists.reshape(3, n, 3),
+                              grasps.reshape(3, n, 4, 4))
     q = stage_q[2].copy()
-    pos_err, ori_err, _ = _check(arm, q, e, h2g)
-    converged = feasible & (pos_err <= POSITION_TOL_M) & (ori_err <= ORIENTATION_TOL_DEG)
+    grasp = grasps[2].copy()
+    pos_err, ori_err = np.empty(n), np.empty(n)
+    swivel.task_errors_batch(e.kind, e.position, e.rotation, e.vector, grasp, pos_err, ori_err)
+    converged = feasible & (pos_err <= POSITION_TOL_M) & (np.degrees(ori_err)
+                                                         <= ORIENTATION_TOL_DEG)
     iterations = np.zeros(n, int)
-    for i in np.flatnonzero(~converged) if adjust else ():  # stage 4 where stages 1-3 fail
+    final_elbow, final_wrist = elbows[2].copy(), wrists[2].copy()
+    adjusted = np.flatnonzero(~converged) if adjust else np.zeros(0, int)
+    for i in adjusted:  # stage 4 where stages 1-3 fail
         arm_i = arm if np.array_equal(h2g[i], arm.hand2grasp) else arm.with_grasp(h2g[i])
         q[i], iterations[i], converged[i] = final_adjustment(arm_i, q[i], e.target(i))
+    if len(adjusted):
+        final_elbow[adjusted], final_wrist[adjusted], grasp[adjusted] = _forward_points(
+            arm, q[adjusted], h2g[adjusted])
+        swivel.task_errors_batch(e.kind, e.position, e.rotation, e.vector, grasp, pos_err,
+                                 ori_err)
     all_q = np.concatenate([stage_q, q[None]], 0)
-    elbows, wrists, grasps = _forward_points(arm, all_q.reshape(-1, 7),
-                                             np.concatenate([h2g] * 4, 0))
-    elbows, wrists, grasps = (elbows.reshape(4, n, 3), wrists.reshape(4, n, 3),
-                              grasps.reshape(4, n, 4, 4))
-    grasp = grasps[3]
-    pos_err = np.empty(n)
-    ori_err = np.empty(n)
-    swivel.task_errors_batch(e.kind, e.position, e.rotation, e.vector, grasp, pos_err, ori_err)
+    elbows = np.concatenate([elbows, final_elbow[None]], 0)
+    wrists = np.concatenate([wrists, final_wrist[None]], 0)
     ori_err = np.degrees(ori_err)
     # The swivel is about the point the family keeps: the wrist, or for position-only
     # targets the grasp point.
@@ -317,7 +327,7 @@ def solve_many(arm: Arm, targets, adjust: bool = True) -> SolutionBatch:
         names = tuple(JOINT_NAMES[j] for j in np.flatnonzero(at_limit[i]))
         messages[i] = _not_reached(pos_err[i], ori_err[i], names)
     all_sw = np.concatenate([np.degrees(stage_sw), swivel_final[None]], 0)
-    grasp_points = grasps[..., :3, 3]
+    grasp_points = np.concatenate([grasps[..., :3, 3], grasp[None, :, :3, 3]], 0)
     if arm.side == "left":
         elbows, wrists, grasp_points = (elbows @ MIRROR_X, wrists @ MIRROR_X,
                                         grasp_points @ MIRROR_X)

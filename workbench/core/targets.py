@@ -201,6 +201,16 @@ def _perpendicular_nominal(normal: np.ndarray) -> np.ndarray:
     return np.stack([frame[..., 1], frame[..., 2], frame[..., 0]], axis=-1)
 
 
+def _as_target(i: int, t) -> Target:
+    """``targets[i]`` of a sequence: a :class:`Target`, or a position taken as one."""
+    if isinstance(t, Target):
+        return t
+    try:
+        return Target(position=t)
+    except ValueError as exc:
+        raise ValueError(f"targets[{i}]: {exc}") from None
+
+
 def _as_arrays(targets, side: str) -> _TargetArrays:
     if isinstance(targets, np.ndarray) and targets.ndim == 3 and targets.shape[1:] == (4, 4):
         frames = check_finite(targets, "targets")
@@ -217,27 +227,20 @@ def _as_arrays(targets, side: str) -> _TargetArrays:
         arrays = _TargetArrays(np.full(n, _POSITION), pos.copy(), np.broadcast_to(
             np.eye(3), (n, 3, 3)).copy(), np.zeros((n, 3)))
     else:
-        items = list(targets)
+        items = [_as_target(i, t) for i, t in enumerate(targets)]
         n = len(items)
-        arrays = _TargetArrays(np.zeros(n, int), np.zeros((n, 3)),
+        kind = np.array([_KINDS.index(t.kind) for t in items], dtype=int)
+        arrays = _TargetArrays(kind, np.array([t.position for t in items]).reshape(n, 3),
                                np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), np.zeros((n, 3)))
-        for i, t in enumerate(items):
-            if not isinstance(t, Target):
-                try:
-                    t = Target(position=t)
-                except ValueError as exc:
-                    raise ValueError(f"targets[{i}]: {exc}") from None
-            code = _KINDS.index(t.kind)
-            arrays.kind[i] = code
-            arrays.position[i] = t.position
-            if t.rotation is not None:
-                arrays.rotation[i] = t.rotation
-            elif t.axis is not None:
-                arrays.vector[i] = t.axis
-            elif t.perpendicular_to is not None:
-                arrays.vector[i] = t.perpendicular_to
-            if t.freedom is not None:
-                arrays.set_freedom(i, t.freedom)
+        for code, field, out in ((_POSE, "rotation", arrays.rotation),
+                                 (_GRASP, "rotation", arrays.rotation),
+                                 (_AXIS, "axis", arrays.vector),
+                                 (_PERPENDICULAR, "perpendicular_to", arrays.vector)):
+            idx = np.flatnonzero(kind == code)
+            if len(idx):
+                out[idx] = [getattr(items[i], field) for i in idx]
+        for i in np.flatnonzero(kind == _GRASP):
+            arrays.set_freedom(i, items[i].freedom)
     if side == "left":
         arrays.position = arrays.position @ MIRROR_X
         arrays.vector = arrays.vector @ MIRROR_X
