@@ -101,40 +101,59 @@ def _unit(v):
     return v / n if n > 1e-300 else v
 
 
+# The elementary rotations as 9-tuples (row-major), and as arrays.
+@njit(cache=_CACHE, inline="always")
+def _rot_x9(t):
+    c, s = math.cos(t), math.sin(t)
+    return (1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+
+
+@njit(cache=_CACHE, inline="always")
+def _rot_y9(t):
+    c, s = math.cos(t), math.sin(t)
+    return (c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+
+
+@njit(cache=_CACHE, inline="always")
+def _rot_z9(t):
+    c, s = math.cos(t), math.sin(t)
+    return (c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+
+
+@njit(cache=_CACHE, inline="always")
+def _array9(m):
+    """A row-major 9-tuple as a 3x3 array."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = m[3 * i + j]
+    return out
+
+
+@njit(cache=_CACHE, inline="always")
+def _times9(r, m):
+    """r <- r m for a 3x3 array r and a row-major 9-tuple m, summed as :func:`_mm` sums it
+    (its zero terms kept: the same floating-point results, without the two arrays)."""
+    for i in range(3):
+        a0, a1, a2 = r[i, 0], r[i, 1], r[i, 2]
+        r[i, 0] = a0 * m[0] + a1 * m[3] + a2 * m[6]
+        r[i, 1] = a0 * m[1] + a1 * m[4] + a2 * m[7]
+        r[i, 2] = a0 * m[2] + a1 * m[5] + a2 * m[8]
+
+
 @njit(cache=_CACHE)
 def _rot_x(t):
-    c, s = math.cos(t), math.sin(t)
-    out = np.zeros((3, 3))
-    out[0, 0] = 1.0
-    out[1, 1] = c
-    out[1, 2] = -s
-    out[2, 1] = s
-    out[2, 2] = c
-    return out
+    return _array9(_rot_x9(t))
 
 
 @njit(cache=_CACHE)
 def _rot_y(t):
-    c, s = math.cos(t), math.sin(t)
-    out = np.zeros((3, 3))
-    out[1, 1] = 1.0
-    out[0, 0] = c
-    out[0, 2] = s
-    out[2, 0] = -s
-    out[2, 2] = c
-    return out
+    return _array9(_rot_y9(t))
 
 
 @njit(cache=_CACHE)
 def _rot_z(t):
-    c, s = math.cos(t), math.sin(t)
-    out = np.zeros((3, 3))
-    out[2, 2] = 1.0
-    out[0, 0] = c
-    out[0, 1] = -s
-    out[1, 0] = s
-    out[1, 1] = c
-    return out
+    return _array9(_rot_z9(t))
 
 
 @njit(cache=_CACHE)
@@ -147,13 +166,38 @@ def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+# The same helpers on 3-tuples of floats: no array is allocated (numba keeps a tuple in
+# registers, where each small array costs a heap allocation), for the innermost kernels.
+# The array helpers above and below are these, copied into arrays.
+@njit(cache=_CACHE, inline="always")
+def _cross3(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=_CACHE, inline="always")
+def _unit3(v):
+    n = math.sqrt(_dot(v, v))
+    return (v[0] / n, v[1] / n, v[2] / n) if n > 1e-300 else (v[0], v[1], v[2])
+
+
+@njit(cache=_CACHE, inline="always")
+def _along3(v, s, n):
+    """v - s n (3-tuples)."""
+    return (v[0] - s * n[0], v[1] - s * n[1], v[2] - s * n[2])
+
+
+@njit(cache=_CACHE)
+def _frame2_3(primary, secondary):
+    """The columns of :func:`_frame2` as 3-tuples."""
+    u1 = _unit3(primary)
+    u2 = _unit3(_along3(secondary, _dot(secondary, u1), u1))
+    return u1, u2, _cross3(u1, u2)
+
+
 @njit(cache=_CACHE)
 def _frame2(primary, secondary):
     """Columns: primary, secondary made orthogonal to it, their cross product."""
-    u1 = _unit(primary)
-    s = secondary - _dot(secondary, u1) * u1
-    u2 = _unit(s)
-    u3 = _cross(u1, u2)
+    u1, u2, u3 = _frame2_3(primary, secondary)
     out = np.empty((3, 3))
     for i in range(3):
         out[i, 0] = u1[i]
@@ -163,21 +207,34 @@ def _frame2(primary, secondary):
 
 
 @njit(cache=_CACHE)
-def _perpendicular_towards(n, dx, dy, dz):
+def _perpendicular_towards3(n, dx, dy, dz):
     """Unit vector perpendicular to n towards (dx, dy, dz); backwards (-y) if parallel."""
-    d = np.array([dx, dy, dz])
-    a = d - _dot(d, n) * n
+    d = (dx, dy, dz)
+    a = _along3(d, _dot(d, n), n)
     if math.sqrt(_dot(a, a)) > 1e-6:
-        return _unit(a)
-    back = np.array([0.0, -1.0, 0.0])
-    return _unit(back - _dot(back, n) * n)
+        return _unit3(a)
+    back = (0.0, -1.0, 0.0)
+    return _unit3(_along3(back, _dot(back, n), n))
+
+
+@njit(cache=_CACHE)
+def _perpendicular_towards(n, dx, dy, dz):
+    """:func:`_perpendicular_towards3` as an array."""
+    return np.array(_perpendicular_towards3(n, dx, dy, dz))
+
+
+@njit(cache=_CACHE)
+def _swivel_basis3(n):
+    """(a, b): a towards the elbow's lowest point (phi 0), b = a x n (phi +90 deg, lateral)."""
+    a = _perpendicular_towards3(n, 0.0, 0.0, -1.0)
+    return a, _cross3(a, n)
 
 
 @njit(cache=_CACHE)
 def _swivel_basis(n):
-    """(a, b): a towards the elbow's lowest point (phi 0), b = a x n (phi +90 deg, lateral)."""
-    a = _perpendicular_towards(n, 0.0, 0.0, -1.0)
-    return a, _cross(a, n)
+    """:func:`_swivel_basis3` as arrays."""
+    a, b = _swivel_basis3(n)
+    return np.array(a), np.array(b)
 
 
 # -- joint angles from rotations ----------------------------------------------------------
@@ -195,13 +252,15 @@ def _wrist_angles(r, out):
     out[6] = math.atan2(-r[2, 0], r[2, 2])
 
 
+@njit(cache=_CACHE, inline="always")
+def _forearm2hand9():
+    """``kinematics.FOREARM2HAND`` (docs/kinematics.md) as a row-major 9-tuple."""
+    return (0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0)
+
+
 @njit(cache=_CACHE)
 def _forearm2hand():
-    c = np.zeros((3, 3))
-    c[0, 1] = 1.0
-    c[1, 0] = 1.0
-    c[2, 2] = -1.0
-    return c
+    return _array9(_forearm2hand9())
 
 
 @njit(cache=_CACHE)

@@ -20,12 +20,16 @@ from workbench.core import swivel
 from workbench.core.arm import ArmKernel
 from workbench.core.arm_kernels import (
     _CACHE,
+    _array9,
     _inside_either,
     _mm,
     _mmt,
     _mv,
     _rot_x,
+    _rot_x9,
     _rot_z,
+    _rot_z9,
+    _times9,
     _wrap,
     njit,
 )
@@ -42,7 +46,7 @@ from workbench.core.hand_freedom import (
     TILT_Z,
     FreedomTarget,
 )
-from workbench.core.swivel import _ALL_MASK, _estimate, _family, _hand_family
+from workbench.core.swivel import _ALL_MASK, _estimate, _family, _hand_family, _wrist_of
 
 __all__ = ["AMBIGUOUS_COST", "LIMIT_PENALTY", "LIMIT_ZONE", "SCALE_SWIVEL", "SCALE_WRIST"]
 
@@ -84,22 +88,20 @@ def _target_at(targets, i):
                          flex_pivot=targets.flex_pivot[i])
 
 
+@njit(cache=_CACHE, inline="always")
+def _rodrigues9(ax, ay, az, angle):
+    """Rotation by ``angle`` about the unit axis (ax, ay, az), a row-major 9-tuple."""
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    return (c + ax * ax * t, ax * ay * t - az * s, ax * az * t + ay * s,
+            ay * ax * t + az * s, c + ay * ay * t, ay * az * t - ax * s,
+            az * ax * t - ay * s, az * ay * t + ax * s, c + az * az * t)
+
+
 @njit(cache=_CACHE)
 def _rodrigues(ax, ay, az, angle):
     """Rotation by ``angle`` about the unit axis (ax, ay, az)."""
-    c, s = math.cos(angle), math.sin(angle)
-    t = 1.0 - c
-    out = np.empty((3, 3))
-    out[0, 0] = c + ax * ax * t
-    out[0, 1] = ax * ay * t - az * s
-    out[0, 2] = ax * az * t + ay * s
-    out[1, 0] = ay * ax * t + az * s
-    out[1, 1] = c + ay * ay * t
-    out[1, 2] = ay * az * t - ax * s
-    out[2, 0] = az * ax * t - ay * s
-    out[2, 1] = az * ay * t + ax * s
-    out[2, 2] = c + az * az * t
-    return out
+    return _array9(_rodrigues9(ax, ay, az, angle))
 
 
 @njit(cache=_CACHE)
@@ -121,12 +123,12 @@ def _grasp_frame(target, theta, flip, pos_out):
     position, slide_axis = target.position, target.slide_axis
     r = _flipped(target.nominal, flip)
     if theta[AROUND] != 0.0:
-        r = _mm(r, _rot_z(theta[AROUND]))
+        _times9(r, _rot_z9(theta[AROUND]))
     tilt = math.hypot(theta[TILT_Y], theta[TILT_Z])
     if tilt > 1e-12:
-        r = _mm(r, _rodrigues(0.0, theta[TILT_Y] / tilt, theta[TILT_Z] / tilt, tilt))
+        _times9(r, _rodrigues9(0.0, theta[TILT_Y] / tilt, theta[TILT_Z] / tilt, tilt))
     if theta[SPIN] != 0.0:
-        r = _mm(r, _rot_x(theta[SPIN]))
+        _times9(r, _rot_x9(theta[SPIN]))
     for i in range(3):
         pos_out[i] = position[i] + theta[SLIDE] * slide_axis[i]
     return r
@@ -179,10 +181,10 @@ def _frame_family(arm, target, theta, flip):
     rot = _grasp_frame(target, theta, flip, pos)
     hr, ht = _hand_grasp(arm, target, theta)
     hand_rot = _mmt(rot, hr)
-    wrist = pos - _mv(hand_rot, ht)
+    wrist = _wrist_of(pos, hand_rot, ht)
     q_est = np.empty(7)
     elbow_est = _estimate(wrist, arm.upper_arm_m, arm.functional_wrist, q_est)
-    g_fore = np.array([0.0, 0.0, -arm.forearm_m])
+    g_fore = (0.0, 0.0, -arm.forearm_m)
     ok, q3, _, phi_ref, ca, cb, cc = _family(arm, wrist, g_fore, q_est[3], elbow_est)
     return ok, phi_ref, _hand_family(q3, ca, cb, cc, hand_rot)
 

@@ -31,22 +31,23 @@ from workbench.core.adjustment import task_errors_batch
 from workbench.core.arm import HUMERUS_BACK_LIMIT, HUMERUS_BACK_TILT, SECOND_BRANCH_FLEXION
 from workbench.core.arm_kernels import (
     _CACHE,
+    _along3,
     _clip1,
-    _cross,
+    _cross3,
     _dot,
-    _forearm2hand,
-    _frame2,
+    _forearm2hand9,
+    _frame2_3,
     _grasp_point,
     _inside_either,
-    _mm,
     _mmt,
-    _mtm,
     _mv,
-    _perpendicular_towards,
-    _rot_x,
+    _perpendicular_towards3,
+    _rot_x9,
     _shoulder_angles,
     _swivel_basis,
+    _swivel_basis3,
     _unit,
+    _unit3,
     _wrap,
     forward_batch,
     njit,
@@ -127,17 +128,15 @@ def _estimate(wrist, lu, functional, q_out):
     beta = math.radians(c[1, 0] + c[1, 1] * r + c[1, 2] * chi + c[1, 3] * psi)
     eta = math.radians(c[2, 0] + c[2, 1] * r + c[2, 2] * chi + c[2, 3] * psi)
     alpha = math.radians(c[3, 0] + c[3, 1] * r + c[3, 2] * chi + c[3, 3] * psi)
-    up = np.array([math.sin(theta) * math.sin(eta), math.sin(theta) * math.cos(eta),
-                   -math.cos(theta)])
-    fo = np.array([math.sin(beta) * math.sin(alpha), math.sin(beta) * math.cos(alpha),
-                   math.cos(beta)])
-    zc = -up
-    yc = fo - _dot(fo, zc) * zc
+    up = (math.sin(theta) * math.sin(eta), math.sin(theta) * math.cos(eta), -math.cos(theta))
+    fo = (math.sin(beta) * math.sin(alpha), math.sin(beta) * math.cos(alpha), math.cos(beta))
+    zc = (-up[0], -up[1], -up[2])
+    yc = _along3(fo, _dot(fo, zc), zc)
     if math.sqrt(_dot(yc, yc)) > 1e-9:
-        yc = _unit(yc)
+        yc = _unit3(yc)
     else:
-        yc = _perpendicular_towards(zc, 0.0, 0.0, -1.0)
-    xc = _cross(yc, zc)
+        yc = _perpendicular_towards3(zc, 0.0, 0.0, -1.0)
+    xc = _cross3(yc, zc)
     rot = np.empty((3, 3))
     for i in range(3):
         rot[i, 0] = xc[i]
@@ -148,7 +147,7 @@ def _estimate(wrist, lu, functional, q_out):
     q_out[4] = functional[0]
     q_out[5] = functional[1]
     q_out[6] = functional[2]
-    return lu * up
+    return (lu * up[0], lu * up[1], lu * up[2])
 
 
 # -- the swivel family ---------------------------------------------------------------------
@@ -191,28 +190,53 @@ def _family(arm, point, g_fore, q3_pref, elbow_est):
     lu = arm.upper_arm_m
     dist = math.sqrt(_dot(point, point))
     q3, ok = _elbow_for_distance(lu, g_fore, dist, arm.lower[3], arm.upper[3], q3_pref)
-    e_ua = np.array([0.0, 0.0, -lu])
-    g_ua = e_ua + _mv(_rot_x(q3), g_fore)
-    n = point / max(dist, 1e-12)
-    a, b = _swivel_basis(n)
+    # G in the upper-arm frame: the elbow's E = (0, 0, -lu) plus Rx(q3) g_fore (_rot_x's
+    # product written out, its zero terms kept: the same floating-point sums).
+    c3, s3 = math.cos(q3), math.sin(q3)
+    e_ua = (0.0, 0.0, -lu)
+    g_ua = (0.0 + (1.0 * g_fore[0] + 0.0 * g_fore[1] + 0.0 * g_fore[2]),
+            0.0 + (0.0 * g_fore[0] + c3 * g_fore[1] + -s3 * g_fore[2]),
+            -lu + (0.0 * g_fore[0] + s3 * g_fore[1] + c3 * g_fore[2]))
+    scale = max(dist, 1e-12)
+    n = (point[0] / scale, point[1] / scale, point[2] / scale)
+    a, b = _swivel_basis3(n)
     cos_s = _clip1(_dot(e_ua, g_ua) / (lu * max(math.sqrt(_dot(g_ua, g_ua)), 1e-12)))
     sin_s = math.sqrt(1.0 - cos_s * cos_s)
     phi_ref = math.atan2(_dot(elbow_est, b), _dot(elbow_est, a))
-    radial = math.cos(phi_ref) * a + math.sin(phi_ref) * b
-    elbow_ref = lu * (cos_s * n + sin_s * radial)
-    r_ref = _mmt(_frame2(point, elbow_ref), _frame2(g_ua, e_ua))
-    nn = np.empty((3, 3))
-    cn = np.zeros((3, 3))
+    cp, sp = math.cos(phi_ref), math.sin(phi_ref)
+    radial = (cp * a[0] + sp * b[0], cp * a[1] + sp * b[1], cp * a[2] + sp * b[2])
+    elbow_ref = (lu * (cos_s * n[0] + sin_s * radial[0]), lu * (cos_s * n[1] + sin_s * radial[1]),
+                 lu * (cos_s * n[2] + sin_s * radial[2]))
+    f1 = _frame2_3(point, elbow_ref)
+    f2 = _frame2_3(g_ua, e_ua)
+    r_ref = np.empty((3, 3))  # _frame2(point, elbow_ref) _frame2(g_ua, e_ua)^T
     for i in range(3):
         for j in range(3):
-            nn[i, j] = n[i] * n[j]
-    cn[0, 1], cn[0, 2] = -n[2], n[1]
-    cn[1, 0], cn[1, 2] = n[2], -n[0]
-    cn[2, 0], cn[2, 1] = -n[1], n[0]
-    coef_c = _mm(nn, r_ref)
-    coef_a = r_ref - coef_c
-    coef_b = -_mm(cn, r_ref)  # Rot(-n, d) = cos d I - sin d [n]x + (1 - cos d) n n^T
-    return ok, q3, n, phi_ref, coef_a, coef_b, coef_c
+            r_ref[i, j] = f1[0][i] * f2[0][j] + f1[1][i] * f2[1][j] + f1[2][i] * f2[2][j]
+    # Rot(-n, d) = cos d I - sin d [n]x + (1 - cos d) n n^T: C = n n^T R_ref, A = R_ref - C,
+    # B = -[n]x R_ref.
+    coef_a, coef_b, coef_c = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            coef_c[i, j] = (n[i] * n[0] * r_ref[0, j] + n[i] * n[1] * r_ref[1, j]
+                            + n[i] * n[2] * r_ref[2, j])
+            coef_a[i, j] = r_ref[i, j] - coef_c[i, j]
+    for j in range(3):
+        coef_b[0, j] = -(0.0 * r_ref[0, j] + -n[2] * r_ref[1, j] + n[1] * r_ref[2, j])
+        coef_b[1, j] = -(n[2] * r_ref[0, j] + 0.0 * r_ref[1, j] + -n[0] * r_ref[2, j])
+        coef_b[2, j] = -(-n[1] * r_ref[0, j] + n[0] * r_ref[1, j] + 0.0 * r_ref[2, j])
+    return ok, q3, np.array(n), phi_ref, coef_a, coef_b, coef_c
+
+
+@njit(cache=_CACHE, inline="always")
+def _left_mtm(left, a, b, out):
+    """out = left (a^T b), as _mm(left, _mtm(a, b)) sums it, without the product between."""
+    for j in range(3):
+        t0 = a[0, 0] * b[0, j] + a[1, 0] * b[1, j] + a[2, 0] * b[2, j]
+        t1 = a[0, 1] * b[0, j] + a[1, 1] * b[1, j] + a[2, 1] * b[2, j]
+        t2 = a[0, 2] * b[0, j] + a[1, 2] * b[1, j] + a[2, 2] * b[2, j]
+        for i in range(3):
+            out[i, j] = left[i, 0] * t0 + left[i, 1] * t1 + left[i, 2] * t2
 
 
 @njit(cache=_CACHE)
@@ -220,10 +244,15 @@ def _hand_family(q3, coef_a, coef_b, coef_c, hand_rot):
     """The family of a target whose hand rotation ``hand_rot`` is given: the wrist follows
     the swivel, R_w(delta) = C^T Rx(q3)^T R_sh(delta)^T R_hand as cos/sin/constant
     matrices."""
-    left = _mtm(_forearm2hand(), _rot_x(-q3))
-    wa = _mm(left, _mtm(coef_a, hand_rot))
-    wb = _mm(left, _mtm(coef_b, hand_rot))
-    wc = _mm(left, _mtm(coef_c, hand_rot))
+    c, rx = _forearm2hand9(), _rot_x9(-q3)
+    left = np.empty((3, 3))  # _mtm(_forearm2hand(), _rot_x(-q3)), summed as it sums
+    for i in range(3):
+        for j in range(3):
+            left[i, j] = c[i] * rx[j] + c[3 + i] * rx[3 + j] + c[6 + i] * rx[6 + j]
+    wa, wb, wc = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    _left_mtm(left, coef_a, hand_rot, wa)
+    _left_mtm(left, coef_b, hand_rot, wb)
+    _left_mtm(left, coef_c, hand_rot, wc)
     return SwivelFamily(elbow_flexion=q3, arm_cos=coef_a, arm_sin=coef_b, arm_const=coef_c,
                         wrist_cos=wa, wrist_sin=wb, wrist_const=wc, wrist_fixed=None)
 
@@ -378,6 +407,17 @@ _ARM_MASK = np.array([True, True, True, True, False, False, False])
 _ALL_MASK = np.ones(7, dtype=np.bool_)
 
 
+@njit(cache=_CACHE, inline="always")
+def _wrist_of(position, hand_rot, offset):
+    """The wrist centre of a grasp at ``position`` (position - hand_rot offset), a 3-tuple."""
+    return (position[0] - (hand_rot[0, 0] * offset[0] + hand_rot[0, 1] * offset[1]
+                           + hand_rot[0, 2] * offset[2]),
+            position[1] - (hand_rot[1, 0] * offset[0] + hand_rot[1, 1] * offset[1]
+                           + hand_rot[1, 2] * offset[2]),
+            position[2] - (hand_rot[2, 0] * offset[0] + hand_rot[2, 1] * offset[1]
+                           + hand_rot[2, 2] * offset[2]))
+
+
 @njit(cache=_CACHE)
 def _solve_pose(arm, position, grasp_rot, stage_q, stage_sw, record=True):
     """Stages 1-3 for one full-pose target of ``arm`` (an ``arm.ArmKernel``). stage_q (3, 7)
@@ -386,12 +426,12 @@ def _solve_pose(arm, position, grasp_rot, stage_q, stage_sw, record=True):
     (feasible, delta)."""
     functional = arm.functional_wrist
     hand_rot = _mmt(grasp_rot, arm.hand2grasp_rotation)
-    wrist = position - _mv(hand_rot, arm.hand2grasp_offset)
+    wrist = _wrist_of(position, hand_rot, arm.hand2grasp_offset)
     elbow_est = _estimate(wrist, arm.upper_arm_m, functional, stage_q[0])
-    g_fore = np.array([0.0, 0.0, -arm.forearm_m])
+    g_fore = (0.0, 0.0, -arm.forearm_m)
     ok, q3, n, phi_ref, ca, cb, cc = _family(arm, wrist, g_fore, stage_q[0, 3], elbow_est)
     family = _hand_family(q3, ca, cb, cc, hand_rot)
-    a, b = _swivel_basis(n)
+    a, b = _swivel_basis3(n)
     stage_sw[0] = math.atan2(_dot(elbow_est, b), _dot(elbow_est, a))
     if record:
         d2, _ = _nearest_feasible(family, arm, _ARM_MASK, stage_q[1])
@@ -427,8 +467,7 @@ def pose_report(arm, stage_q, position, rotation, elbow, wrist, grasp, errors):
     task_errors_batch(kind, position.reshape(1, 3), rotation.reshape(1, 3, 3),
                       np.zeros((1, 3)), grasp[3:], pos_err, ori_err)
     errors[0], errors[1] = pos_err[0], ori_err[0]
-    n = _unit(wrist[3].copy())
-    a, b = _swivel_basis(n)
+    a, b = _swivel_basis3(_unit3(wrist[3]))
     errors[2] = math.atan2(_dot(elbow[3], b), _dot(elbow[3], a))
 
 
@@ -457,7 +496,7 @@ def _solve_position(arm, wrist_q, g_fore, p, stage_q, stage_sw):
     wrist = p - (g1 - w1)
     elbow_est = _estimate(wrist, lu, wrist_q, stage_q[0])
     ok, q3, n, phi_ref, ca, cb, cc = _family(arm, p, g_fore, stage_q[0, 3], elbow_est)
-    a, b = _swivel_basis(n)
+    a, b = _swivel_basis3(n)
     stage_sw[0] = math.atan2(_dot(elbow_est, b), _dot(elbow_est, a))
     unused = np.zeros((3, 3))
     family = SwivelFamily(elbow_flexion=q3, arm_cos=ca, arm_sin=cb, arm_const=cc,
@@ -504,8 +543,7 @@ def solve_position_batch(arm, wrists, positions, stage_q, stage_sw, feasible):
 def swivel_angle_batch(elbows, points, out):
     """Swivel angle (0 = lowest elbow, + lateral) of elbows about shoulder-to-point axes."""
     for i in range(elbows.shape[0]):
-        n = _unit(points[i].copy())
-        a, b = _swivel_basis(n)
+        a, b = _swivel_basis3(_unit3(points[i]))
         out[i] = math.atan2(_dot(elbows[i], b), _dot(elbows[i], a))
 
 
