@@ -427,13 +427,19 @@ def choose_closeup_direction(hand_frames, frame_points, *, forward, room_m: floa
     located = _locator(occluders)
     order = np.argsort(-score)[:48]
     ids, hit_pts = vtkIdList(), vtkPoints()
-    for k in order:
-        cam = centre + distance * cand[k]
-        ends = samples + 0.005 * (cam - samples) / np.linalg.norm(cam - samples, axis=1)[:, None]
-        hidden = np.zeros(len(samples), dtype=bool)
-        for p0, p1, r in arm_segments:
-            hidden |= _segment_distance(np.tile(cam, (len(ends), 1)), ends,
-                                        np.asarray(p0, float), np.asarray(p1, float)) < r
+    # The lines of sight of every candidate camera to every sample (stopping just short of
+    # it), and which of them an arm's own segment crosses, all at once.
+    cams = centre + distance * cand[order]  # (k, 3)
+    towards = cams[:, None, :] - samples[None]  # (k, m, 3)
+    all_ends = samples[None] + 0.005 * towards / np.linalg.norm(towards, axis=2)[..., None]
+    from_cams = np.repeat(cams, len(samples), axis=0)
+    shadowed = np.zeros(len(order) * len(samples), dtype=bool)
+    for p0, p1, r in arm_segments:
+        shadowed |= _segment_distance(from_cams, all_ends.reshape(-1, 3),
+                                      np.asarray(p0, float), np.asarray(p1, float)) < r
+    shadowed = shadowed.reshape(len(order), len(samples))
+    for j, k in enumerate(order):
+        cam, ends, hidden = cams[j], all_ends[j], shadowed[j].copy()
         if located is not None:
             loc, _ = located
             for i, end in enumerate(ends):
