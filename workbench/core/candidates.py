@@ -76,6 +76,16 @@ class Candidates:
         theta[0, _freedom.FLEX] = self.flex[k]
         return _flexed_hand2grasp(self.arm, theta, self.pivot[None])[0]
 
+    def grasps(self, ks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Candidates ``ks``' grasp frames ``(k, 4, 4)`` as their solutions give them (the
+        arm's own shoulder frame, :meth:`solution`), and their hand-to-grasp transforms:
+        all at once."""
+        theta = np.zeros((len(ks), _freedom.N_PARAMS))
+        theta[:, _freedom.FLEX] = self.flex[ks]
+        h2g = _flexed_hand2grasp(self.arm, theta, np.broadcast_to(self.pivot, (len(ks), 3)))
+        _, _, grasp = _forward_points(self.arm, np.radians(self.q_deg[ks]), h2g)
+        return _on_side(self.arm, grasp), h2g
+
     def __len__(self) -> int:
         return len(self.cost)
 
@@ -172,6 +182,17 @@ def candidate_postures(arm: Arm, target: Target, solution: Solution,
         pivot=t.flex_pivot[0].copy(), frame=ki, theta=thetas[ki], flip=flip_of[ki])
 
 
+def _on_side(arm: Arm, grasp: np.ndarray) -> np.ndarray:
+    """Right-frame grasp frames ``(m, 4, 4)`` in ``arm``'s own shoulder frame (mirrored for
+    a left arm)."""
+    if arm.side != "left":
+        return grasp
+    grasp = grasp.copy()
+    grasp[:, :3, :3] = mirror_rotation(grasp[:, :3, :3])
+    grasp[:, :3, 3] = grasp[:, :3, 3] @ MIRROR_X
+    return grasp
+
+
 def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None,
                 choice: FreedomChoice | None = None) -> Solution:
     """The solution of another in-limit posture ``q_deg`` of the same target (a collision-free
@@ -188,9 +209,7 @@ def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None,
                                                              < AT_LIMIT_TOL_RAD)
     if arm.side == "left":
         elbow, wrist = elbow @ MIRROR_X, wrist @ MIRROR_X
-        grasp = grasp.copy()
-        grasp[:, :3, :3] = mirror_rotation(grasp[:, :3, :3])
-        grasp[:, :3, 3] = grasp[:, :3, 3] @ MIRROR_X
+    grasp = _on_side(arm, grasp)
     chosen = {}
     if choice is not None:
         chosen = {"freedom_theta": np.array(choice.theta, dtype=float),

@@ -630,12 +630,13 @@ def _grasp_for_turn(arm: Arm, path: TaskPath, start: Solution, target: Target,
         return None
     _, first = np.unique(cand.frame, return_index=True)
     ks = np.sort(first)[:_TURN_GRASPS]  # each frame's most natural swivel, in cost order
-    sols = [cand.solution(k, start) for k in ks]
+    # Each grasp's hand carried to the turn's middle and end: (k, 2) poses.
+    grasp, h2g = cand.grasps(ks)
     steps = path.motions[[len(path) // 2, len(path) - 1]]
-    grasps = [g for sol in sols
-              for g in _grasps(_hand_frame(sol, arm), steps, world2shoulder, arm.hand2grasp)]
-    later = solve_many(arm, [Target.from_grasp(g) for g in grasps], adjust=False)
-    severity = joint_limit_severity(np.array([s.q for s in later]), arm, settings)
+    held = grasp @ np.linalg.inv(h2g)  # as _hand_frame has a solution's
+    grasps = _grasps(held[:, None], steps[None], world2shoulder, arm.hand2grasp)
+    later = solve_many(arm, grasps.reshape(-1, 4, 4), adjust=False)
+    severity = joint_limit_severity(later.q, arm, settings)
     fine = (later.converged & (severity < 2)).reshape(-1, 2).all(axis=1)
     fine &= joint_limit_severity(cand.q_deg[ks], arm, settings) < 2
     for j in np.flatnonzero(fine):  # the end clear of the product too
@@ -644,7 +645,7 @@ def _grasp_for_turn(arm: Arm, path: TaskPath, start: Solution, target: Target,
     if len(fit) == 0:
         return None
     pick = 0 if obstacles is None else obstacles.first_clear(cand.q_deg[ks[fit]], 0)
-    return None if pick is None else sols[fit[pick]]
+    return None if pick is None else cand.solution(ks[fit[pick]], start)
 
 
 def _badness(severity: int, collides: bool) -> tuple:
