@@ -14,7 +14,8 @@ import numpy as np
 from workbench.core import freedom as _freedom
 from workbench.core import swivel
 from workbench.core.arm import Arm
-from workbench.core.transforms import rot_x
+from workbench.core.kinematics import mirror_poses
+from workbench.core.transforms import MIRROR_X, rot_x
 
 if TYPE_CHECKING:
     from workbench.core.targets import _TargetArrays
@@ -52,6 +53,20 @@ def _forward_points(arm: Arm, q: np.ndarray, hand2grasp: np.ndarray | None = Non
     swivel.forward_batch(arm.kernel.bare_hand(), np.ascontiguousarray(q), elbow, wrist,
                          grasp)  # the hand frames
     return elbow, wrist, grasp @ hand2grasp
+
+
+def arm_frames(arm: Arm, q: np.ndarray, hand: bool = True):
+    """Elbow, wrist ``(m, 3)`` and the hand's (or, ``hand=False``, the grasp's) frames
+    ``(m, 4, 4)`` of postures ``q`` (``(m, 7)``, radians) in the arm's own shoulder frame, as
+    ``kinematics.forward_many`` gives them (mirrored for a left arm), compiled: for the
+    collision and reach tests of many candidate postures."""
+    m = len(q)
+    elbow, wrist, frames = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 4, 4))
+    kernel = arm.kernel.bare_hand() if hand else arm.kernel
+    swivel.forward_batch(kernel, np.ascontiguousarray(q, dtype=float), elbow, wrist, frames)
+    if arm.side == "left":
+        return elbow @ MIRROR_X, wrist @ MIRROR_X, mirror_poses(frames)
+    return elbow, wrist, frames
 
 
 def _check(arm: Arm, q: np.ndarray, t: _TargetArrays, hand2grasp: np.ndarray | None = None):

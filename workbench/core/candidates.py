@@ -15,7 +15,7 @@ from workbench.core import freedom as _freedom
 from workbench.core import swivel
 from workbench.core._posture_frames import _flexed_hand2grasp, _forward_points, _swivel_deg
 from workbench.core.arm import JOINT_NAMES, Arm
-from workbench.core.kinematics import mirror_rotation
+from workbench.core.kinematics import mirror_poses, mirror_rotation
 from workbench.core.solutions import AT_LIMIT_TOL_RAD, Solution, grasp_choice_of
 from workbench.core.targets import Target, _as_arrays
 from workbench.core.transforms import MIRROR_X, check_finite, rotation_angle
@@ -185,12 +185,7 @@ def candidate_postures(arm: Arm, target: Target, solution: Solution,
 def _on_side(arm: Arm, grasp: np.ndarray) -> np.ndarray:
     """Right-frame grasp frames ``(m, 4, 4)`` in ``arm``'s own shoulder frame (mirrored for
     a left arm)."""
-    if arm.side != "left":
-        return grasp
-    grasp = grasp.copy()
-    grasp[:, :3, :3] = mirror_rotation(grasp[:, :3, :3])
-    grasp[:, :3, 3] = grasp[:, :3, 3] @ MIRROR_X
-    return grasp
+    return mirror_poses(grasp) if arm.side == "left" else grasp
 
 
 def solution_at(arm: Arm, base: Solution, q_deg, hand2grasp=None,

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from workbench.core import grasps
+from workbench.core._posture_frames import arm_frames
 from workbench.core.arm import Arm
 from workbench.core.checks import (
     SEVERITIES,
@@ -32,7 +33,6 @@ from workbench.core.checks import (
 from workbench.core.collision import Clearance
 from workbench.core.fingers import FINGER_MODES, finger_finding
 from workbench.core.freedom import FLEX
-from workbench.core.kinematics import forward_many
 from workbench.core.motion import moving_sides
 from workbench.core.posture import (
     Candidates,
@@ -297,10 +297,10 @@ class _ClearSearch:
             i += batch
             if len(chunk) == 0:
                 continue
-            frames = forward_many(self.arm, np.radians(cand.q_deg[chunk]))
+            elbows, wrists, hands = arm_frames(self.arm, np.radians(cand.q_deg[chunk]))
             rot, at = self.s2w[:3, :3], self.s2w[:3, 3]
-            elbows, wrists = frames.elbow @ rot.T + at, frames.wrist @ rot.T + at
-            hands = rot @ frames.hand[:, :3, :3]
+            elbows, wrists = elbows @ rot.T + at, wrists @ rot.T + at
+            hands = rot @ hands[:, :3, :3]
             for j, k in enumerate(chunk.tolist()):
                 if self.queries >= budget:
                     return

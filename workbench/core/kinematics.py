@@ -89,17 +89,20 @@ def _forward_right(arm: Arm, q: np.ndarray) -> Frames:
     return Frames(shoulder, elbow, wrist, upper_arm, forearm, hand, grasp)
 
 
-def _mirror_frames(f: Frames) -> Frames:
-    def pose(t):
-        out = t.copy()
-        out[..., :3, :3] = mirror_rotation(t[..., :3, :3])
-        out[..., :3, 3] = t[..., :3, 3] @ MIRROR_X
-        return out
+def mirror_poses(t: np.ndarray) -> np.ndarray:
+    """Right-arm 4x4 poses ``(..., 4, 4)`` (a hand or grasp frame) as the left arm's (and
+    back): the rotation by :func:`mirror_rotation`, the position through ``MIRROR_X``."""
+    out = t.copy()
+    out[..., :3, :3] = mirror_rotation(t[..., :3, :3])
+    out[..., :3, 3] = t[..., :3, 3] @ MIRROR_X
+    return out
 
+
+def _mirror_frames(f: Frames) -> Frames:
     return Frames(
         f.shoulder, f.elbow @ MIRROR_X, f.wrist @ MIRROR_X,
         MIRROR_X @ f.upper_arm @ MIRROR_X, MIRROR_X @ f.forearm @ MIRROR_X,
-        pose(f.hand), pose(f.grasp),
+        mirror_poses(f.hand), mirror_poses(f.grasp),
     )
 
 

@@ -34,6 +34,7 @@ from typing import Protocol
 
 import numpy as np
 
+from workbench.core._posture_frames import arm_frames
 from workbench.core.arm import Arm
 from workbench.core.checks import Settings, joint_limit_bands, joint_limit_severity
 from workbench.core.kinematics import forward_many
@@ -351,7 +352,7 @@ def _grasps(held: np.ndarray, motions: np.ndarray, world2shoulder: np.ndarray,
 
 
 def _reaches(arm: Arm, q_deg: np.ndarray, grasp: np.ndarray) -> np.ndarray:
-    frames = forward_many(arm, np.radians(q_deg)).grasp
+    frames = arm_frames(arm, np.radians(q_deg), hand=False)[2]
     dp = np.linalg.norm(frames[:, :3, 3] - grasp[:3, 3], axis=-1)
     cos = (np.einsum("kij,ij->k", frames[:, :3, :3], grasp[:3, :3]) - 1.0) / 2.0
     turned = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))

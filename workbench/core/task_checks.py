@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from workbench.core._posture_frames import arm_frames
 from workbench.core.arm import JOINT_NAMES, Arm
 from workbench.core.checks import (
     SEVERITIES,
@@ -98,10 +99,10 @@ class _MovingControl:
     def _arms(self, q_deg: np.ndarray):
         """Each posture of ``q_deg`` ((k, 7)) as the collision queries take it: shoulder,
         elbow, wrist and hand rotation in the product frame (one forward pass for all)."""
-        f = forward_many(self.arm, np.radians(np.asarray(q_deg, dtype=float)))
+        elbows, wrists, hands = arm_frames(self.arm, np.radians(np.asarray(q_deg, dtype=float)))
         rot, at = self.rot, self.at
-        elbows, wrists = f.elbow @ rot.T + at, f.wrist @ rot.T + at
-        hands = rot @ f.hand[:, :3, :3]
+        elbows, wrists = elbows @ rot.T + at, wrists @ rot.T + at
+        hands = rot @ hands[:, :3, :3]
         return [(at, e, w, h) for e, w, h in zip(elbows, wrists, hands, strict=True)]
 
     def _carried_back(self, points_and_hand, i: int):
