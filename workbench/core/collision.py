@@ -270,6 +270,14 @@ class CollisionWorld:
         return [(self._ids[i], float(dist[i])) for i in order
                 if dist[i] <= within and (among is None or self._ids[i] in among)]
 
+    def _touching(self, lo, hi) -> list[str]:
+        """Part ids whose bounding boxes touch or overlap the box [lo, hi], in the parts'
+        order, among :attr:`_among`: :meth:`_near_parts` within 0, without the distances
+        (the culling of the collision-only tests)."""
+        touch = np.flatnonzero(((self._lo <= hi) & (lo <= self._hi)).all(axis=1))
+        among, ids = self._among, self._ids
+        return [ids[i] for i in touch if among is None or ids[i] in among]
+
     _among: frozenset[str] | None = None
 
     #: Parts that are the person's own body (:meth:`joined`): obstacles for the arm's
@@ -396,7 +404,7 @@ class CollisionWorld:
                          (*held_parts(grasped_part), *self._own)))
         for lo, hi, make, exclude in volumes_:
             obj = None
-            for pid, _ in self._near_parts(lo, hi, 0.0):
+            for pid in self._touching(lo, hi):
                 if pid in exclude:
                     continue
                 obj = obj or make()
@@ -415,7 +423,7 @@ class CollisionWorld:
         half = np.abs(hand_rotation) @ (0.5 * np.asarray(size))
         held = (*held_parts(grasped_part), *self._own)
         obj = None
-        for pid, _ in self._near_parts(centre - half, centre + half, 0.0):
+        for pid in self._touching(centre - half, centre + half):
             if pid in held:
                 continue
             obj = obj or fcl.CollisionObject(fcl.Box(*size),
