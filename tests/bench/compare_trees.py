@@ -51,6 +51,7 @@ def measure(tree: Path) -> dict:
     machine.limit_threads()
     machine.pin_one_core()
     import time
+    import timeit
 
     import numpy as np
     from bench_analysis import thirty_point_layout
@@ -63,13 +64,8 @@ def measure(tree: Path) -> dict:
     from workbench.io.layout_file import load_layout
 
     def best(fn, repeat: int) -> float:
-        fn()
-        times = []
-        for _ in range(repeat):
-            start = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - start)
-        return min(times)
+        fn()  # warm: every kernel loaded
+        return min(timeit.repeat(fn, "gc.enable()", repeat=repeat, number=1))
 
     warm_up()
     out = {}
