@@ -45,6 +45,7 @@ from workbench.core.freedom import Freedom
 from workbench.core.kinematics import (
     FOREARM2HAND,
     _forward_right,
+    mirror_poses,
     mirror_rotation,
     wrist_rotation,
 )
@@ -331,9 +332,7 @@ def solve_many(arm: Arm, targets, adjust: bool = True) -> SolutionBatch:
     if arm.side == "left":
         elbows, wrists, grasp_points = (elbows @ MIRROR_X, wrists @ MIRROR_X,
                                         grasp_points @ MIRROR_X)
-        grasp = grasp.copy()
-        grasp[:, :3, :3] = mirror_rotation(grasp[:, :3, :3])
-        grasp[:, :3, 3] = grasp[:, :3, 3] @ MIRROR_X
+        grasp = mirror_poses(grasp)
     return SolutionBatch(
         q=np.degrees(q), converged=converged, position_error_m=pos_err,
         orientation_error_deg=ori_err, elbow=elbows[3], wrist=wrists[3], grasp=grasp,
