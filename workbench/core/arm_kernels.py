@@ -299,21 +299,39 @@ def _grasp_point(q, arm):
 
 
 # -- the joint limits ----------------------------------------------------------------------
+@njit(cache=_CACHE, inline="always")
+def _back_margin2(q0, q1):
+    """arm.humerus_back_margin of shoulder flexion q0 and abduction q1 (>= 0: the upper arm
+    not too far back)."""
+    c1 = math.cos(q1)
+    return math.sin(q0) * c1 + HUMERUS_BACK_TILT * math.cos(q0) * c1 + HUMERUS_BACK_LIMIT
+
+
 @njit(cache=_CACHE)
 def _back_margin(q):
-    """arm.humerus_back_margin for one posture (>= 0: the upper arm not too far back)."""
-    c1 = math.cos(q[1])
-    return math.sin(q[0]) * c1 + HUMERUS_BACK_TILT * math.cos(q[0]) * c1 + HUMERUS_BACK_LIMIT
+    """arm.humerus_back_margin for one posture."""
+    return _back_margin2(q[0], q[1])
+
+
+@njit(cache=_CACHE, inline="always")
+def _inside3(q0, q1, q2, q, lower, upper, mask):
+    """``_inside`` of the posture with shoulder angles (q0, q1, q2) and q's others."""
+    shoulder = (q0, q1, q2)
+    for j in range(3):
+        if mask[j] and (shoulder[j] < lower[j] - _LIMIT_TOL
+                        or shoulder[j] > upper[j] + _LIMIT_TOL):
+            return False
+    for j in range(3, 7):
+        if mask[j] and (q[j] < lower[j] - _LIMIT_TOL or q[j] > upper[j] + _LIMIT_TOL):
+            return False
+    if mask[0] and _back_margin2(q0, q1) < -_LIMIT_TOL:  # the upper arm too far back
+        return False
+    return True
 
 
 @njit(cache=_CACHE)
 def _inside(q, lower, upper, mask):
-    for j in range(7):
-        if mask[j] and (q[j] < lower[j] - _LIMIT_TOL or q[j] > upper[j] + _LIMIT_TOL):
-            return False
-    if mask[0] and _back_margin(q) < -_LIMIT_TOL:  # the upper arm too far back (arm.py)
-        return False
-    return True
+    return _inside3(q[0], q[1], q[2], q, lower, upper, mask)
 
 
 @njit(cache=_CACHE)
@@ -328,14 +346,14 @@ def _inside_either(q, lower, upper, mask):
         return True
     if not (mask[0] or mask[1] or mask[2]):
         return False
-    alt = q.copy()
-    alt[0] = _wrap(q[0] + math.pi)
-    alt[1] = _wrap(math.pi - q[1])
-    alt[2] = _wrap(q[2] + math.pi)
     # The second branch is the chart of the arm raised out to the side above the
     # horizontal only (arm.shoulder_chart_ok): flexion within +-45 deg there.
-    if abs(alt[0]) <= SECOND_BRANCH_FLEXION and _inside(alt, lower, upper, mask):
-        q[:] = alt
+    a0 = _wrap(q[0] + math.pi)
+    if abs(a0) > SECOND_BRANCH_FLEXION:
+        return False
+    a1, a2 = _wrap(math.pi - q[1]), _wrap(q[2] + math.pi)
+    if _inside3(a0, a1, a2, q, lower, upper, mask):
+        q[0], q[1], q[2] = a0, a1, a2
         return True
     return False
 

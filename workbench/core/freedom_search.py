@@ -189,14 +189,20 @@ def _frame_family(arm, target, theta, flip):
     return ok, phi_ref, _hand_family(q3, ca, cb, cc, hand_rot)
 
 
+@njit(cache=_CACHE, inline="always")
+def _on_family(arm, family, ok, delta, q_out):
+    """The posture of a frame's swivel family (``ok``: reachable) with the elbow ``delta``
+    from the estimate's swivel, into q_out: whether it is inside the limits."""
+    swivel._angles_at(family, delta, q_out)
+    return ok and _inside_either(q_out, arm.lower, arm.upper, _ALL_MASK)
+
+
 @njit(cache=_CACHE)
 def _posture(arm, target, theta, delta, flip, q_out):
     """The exact posture holding grasp frame R(theta) at p(theta) with the elbow ``delta``
     from the estimate's swivel: (reachable, inside the limits, the estimate's swivel)."""
     ok, phi_ref, family = _frame_family(arm, target, theta, flip)
-    swivel._angles_at(family, delta, q_out)
-    inside = ok and _inside_either(q_out, arm.lower, arm.upper, _ALL_MASK)
-    return ok, inside, phi_ref
+    return ok, _on_family(arm, family, ok, delta, q_out), phi_ref
 
 
 @njit(cache=_CACHE, inline="always")
@@ -359,7 +365,8 @@ def _optimise(arm, target, theta0, theta_ref, delta0, flip, free, n_free, theta_
     q = np.empty(7)
     r = np.empty(_N_RESIDUALS)
     delta = _unpack(x, free, n_free, theta0, theta)
-    ok, inside, phi = _posture(arm, target, theta, delta, flip, q)
+    ok, phi, family = _frame_family(arm, target, theta, flip)  # the current frame's
+    inside = _on_family(arm, family, ok, delta, q)
     cost = _residuals(arm, target, q, delta, theta, theta_ref, r) if ok else 1e300
     jac = np.empty((_N_RESIDUALS, nv))
     rk = np.empty(_N_RESIDUALS)
@@ -375,7 +382,11 @@ def _optimise(arm, target, theta0, theta_ref, delta0, flip, free, n_free, theta_
                 xk[i] = x[i]
             xk[k] += _STEP
             dk = _unpack(xk, free, n_free, theta0, thk)
-            okk, _, _ = _posture(arm, target, thk, dk, flip, qk)
+            if k == n_free:  # the swivel offset alone: the same frame, the same family
+                okk = True
+                _on_family(arm, family, ok, dk, qk)
+            else:
+                okk, _, _ = _posture(arm, target, thk, dk, flip, qk)
             if not okk:
                 xk[k] -= 2.0 * _STEP
                 dk = _unpack(xk, free, n_free, theta0, thk)
@@ -402,7 +413,8 @@ def _optimise(arm, target, theta0, theta_ref, delta0, flip, free, n_free, theta_
                 xk[k] = x[k] + dx[k]
             _project(xk, free, slots, cone, n_free)
             dk = _unpack(xk, free, n_free, theta0, thk)
-            okk, ink, phik = _posture(arm, target, thk, dk, flip, qk)
+            okk, phik, family_k = _frame_family(arm, target, thk, flip)
+            ink = _on_family(arm, family_k, okk, dk, qk)
             if okk and (ink or not inside):
                 ck = _residuals(arm, target, qk, dk, thk, theta_ref, rk)
                 if ck < cost:
@@ -413,7 +425,8 @@ def _optimise(arm, target, theta0, theta_ref, delta0, flip, free, n_free, theta_
                                 xk[k] = x[k] + dx[k] * 2.0 ** (ext - 1)
                             _project(xk, free, slots, cone, n_free)
                             dk = _unpack(xk, free, n_free, theta0, thk)
-                            okk, ink, phik = _posture(arm, target, thk, dk, flip, qk)
+                            okk, phik, family_k = _frame_family(arm, target, thk, flip)
+                            ink = _on_family(arm, family_k, okk, dk, qk)
                             if not (okk and (ink or not inside)):
                                 break
                             ck = _residuals(arm, target, qk, dk, thk, theta_ref, rk)
@@ -426,6 +439,7 @@ def _optimise(arm, target, theta0, theta_ref, delta0, flip, free, n_free, theta_
                         q[:] = qk
                         theta[:] = thk
                         delta = dk
+                        family = family_k
                         cost, inside, phi = ck, ink, phik
                     lam = max(lam / 3.0, 1e-9)
                     improved = before - cost > _CONVERGED * (1.0 + cost)

@@ -378,22 +378,17 @@ def _nearest_feasible(family, arm, mask, q_out):
             k = _entry_roots(wa, wb, wc, _SPEC_Q5, lower[5], upper[5], roots, k)
         if mask[6]:
             k = _entry_roots(wa, wb, wc, _SPEC_Q6, lower[6], upper[6], roots, k)
-    # Candidates just either side of every root, tried nearest first (selection by scan:
-    # the first feasible one is usually among the first few).
+    # Candidates just either side of every root, tried nearest first (a stable sort: of
+    # two as near, the first found).
     cands = np.empty(2 * k)
     for i in range(k):
         cands[2 * i] = roots[i] - _ARC_INSET
         cands[2 * i + 1] = roots[i] + _ARC_INSET
     trial = np.empty(7)
-    for _ in range(2 * k):
-        best, best_abs = -1, 1e300
-        for i in range(2 * k):
-            if abs(cands[i]) < best_abs:
-                best, best_abs = i, abs(cands[i])
-        if best < 0:
+    for i in np.argsort(np.abs(cands), kind="mergesort"):
+        delta = cands[i]
+        if not abs(delta) < 1e300:  # NaN last
             break
-        delta = cands[best]
-        cands[best] = 1e300 + 1.0  # tried
         _angles_at(family, delta, trial)
         if _inside_either(trial, lower, upper, mask):
             q_out[:] = trial
