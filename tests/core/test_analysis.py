@@ -156,6 +156,16 @@ def test_no_collision_free_posture_is_said_so():
     collision = next(f for f in hand.findings if f.code == "collision")
     assert re.search(r"the \w[\w ]* hits Side wall \(\d+ mm deep\)", collision.reason), \
         collision.reason
+    # What stopped the search, by the name the layout gave the part: every posture checked
+    # is accounted for, the wall most often (the others swing the elbow into the body).
+    blocked = hand.resolved.blocked
+    assert blocked and sum(n for _, _, n in blocked) == hand.resolved.checked
+    assert blocked[0][1] == "wall"
+    assert all(part == "wall" or part.startswith("the body's ") for _, part, _ in blocked)
+    assert f"of the {hand.resolved.checked} postures checked, " in collision.reason
+    assert re.search(r"\d+ put the (hand|forearm|upper arm) into Side wall", collision.reason)
+    doc = hand.to_dict()["resolved"]
+    assert sum(b["postures"] for b in doc["blocked"]) == hand.resolved.checked
 
 
 def test_results_document(plain):

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import Counter
 
 import numpy as np
 
@@ -123,7 +124,7 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
         if clearance.collides:
             resolved = _resolve(point, manikin, side, arm, sol, target, world, volumes,
                                 settings, **({} if max_checks is None
-                                             else {"max_checks": max_checks}))
+                                             else {"max_checks": max_checks}), names=names)
             if resolved.found:
                 natural = Natural(sol, to_world(s2w, sol.elbow), to_world(s2w, sol.wrist),
                                   s2w @ sol.grasp, clearance)
@@ -261,6 +262,8 @@ class _ClearSearch:
         self.cheapest = math.inf
         self.done = False  # a clear posture with room at the joints and around
         self.visited = np.zeros(len(cand), dtype=bool)  # queried, or skipped for its palm
+        #: What stopped the postures queried: (segment, part id) -> how many.
+        self.blocked: Counter[tuple[str, str]] = Counter()
 
     def open(self, ks: np.ndarray) -> np.ndarray:
         """The candidates among ``ks`` whose palm is not known to hit."""
@@ -312,15 +315,19 @@ class _ClearSearch:
                     continue
                 self.queries += 1
                 elbow, wrist, hand_rot = elbows[j], wrists[j], hands[j]
-                if self.world.hand_collides(wrist, hand_rot, self.volumes, self.part):
+                palm = self.world.hand_hit(wrist, hand_rot, self.volumes, self.part)
+                if palm is not None:
                     self.palm_hits.add(frame)
+                    self.blocked["hand", palm] += 1
                     continue
-                if self.world.arm_collides(at, elbow, wrist, hand_rot, self.volumes,
-                                           self.part):
+                hit = self.world.arm_hit(at, elbow, wrist, hand_rot, self.volumes, self.part)
+                if hit is not None:
+                    self.blocked[hit] += 1
                     continue
                 c = self.world.arm_clearance(at, elbow, wrist, hand_rot, self.volumes,
                                              self.part)
                 if c.collides:
+                    self.blocked[c.hits[0].segment, c.hits[0].part] += 1
                     continue
                 self.cheapest = min(self.cheapest, float(cand.cost[k]))
                 grade = (self._at_limit(k),
@@ -344,8 +351,16 @@ def _searched(target: Target, reach_deg: float) -> str:
     return f"the elbow swivel (up to {reach_deg:.0f} deg) and the hand's freedom ({words})"
 
 
+def _blocked_words(blocked: Counter, names=None) -> str:
+    """What stopped a search's postures, most often first (three at most): "190 put the
+    hand into Panel, 10 the upper arm into the body's abdomen"."""
+    words = [f"{n} {'put ' if i == 0 else ''}the {segment} into {part_names([part], names)}"
+             for i, ((segment, part), n) in enumerate(blocked.most_common(3))]
+    return ", ".join(words)
+
+
 def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, world, volumes,
-             settings: Settings, max_checks: int = _MAX_CHECKS) -> Resolved:
+             settings: Settings, max_checks: int = _MAX_CHECKS, names=None) -> Resolved:
     """The most natural collision-free posture: over the elbow swivel and the hand's whole
     freedom (either way round, every side, along a handle, across the cone), every in-limit
     candidate ordered by the naturalness cost (``posture.candidate_postures``), checked
@@ -357,7 +372,10 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
     once the spread finds a clear one, what is left of the budget goes to the candidates not
     yet checked that could be preferred to it, most natural first. Of the clear ones within
     :data:`_ROOMIER_COST` of the most natural clear one, the hand takes one with no joint at
-    its limit and room around it, if found. A search that ran out says so.
+    its limit and room around it, if found. A search that ran out says so; one that found
+    none says what stopped the postures it checked (parts named by ``names``), so that the
+    designer sees the cause (the handle too near the panel for the fingers) and not only
+    the natural posture's hit.
     """
     reach = settings.collision_search_max_deg
     cand = candidate_postures(arm, target, sol, max_swivel_deg=reach,
@@ -398,16 +416,19 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
                         float(cand.turn_deg[k]), moved, c, cand.hand2grasp(k),
                         search.queries, exhausted,
                         choice=cand.choice(k))
+    blocked = tuple((segment, part, n) for (segment, part), n in search.blocked.most_common())
+    stopped = (f"; of the {search.queries} postures checked, "
+               f"{_blocked_words(search.blocked, names)}" if search.blocked else "")
     if exhausted:
         what = ("the live drag's search budget; the full analysis searches further"
                 if max_checks < _MAX_CHECKS else "the search's budget")
         return Resolved(False, f"no collision-free posture among the {search.queries} "
                                f"checked ({what}), the most natural first and then spread "
-                               f"over {_searched(target, reach)}",
-                        checked=search.queries, exhausted=True)
+                               f"over {_searched(target, reach)}{stopped}",
+                        checked=search.queries, exhausted=True, blocked=blocked)
     return Resolved(False, "no collision-free posture within the joint limits: "
-                           f"{_searched(target, reach)} were searched",
-                    checked=search.queries)
+                           f"{_searched(target, reach)} were searched{stopped}",
+                    checked=search.queries, blocked=blocked)
 
 
 def posture_key(candidate, settings: Settings) -> tuple:

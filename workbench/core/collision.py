@@ -381,41 +381,48 @@ class CollisionWorld:
             if d < best[0]:
                 best[:] = [d, pid, name]
 
-    def arm_collides(self, shoulder, elbow, wrist, hand_rotation, volumes: ArmVolumes,
-                     grasped_part: str | tuple[str, ...] | None = None) -> bool:
-        """Whether any arm volume intersects a part (collision queries only: the fast test
-        for searching many candidate postures)."""
+    def arm_hit(self, shoulder, elbow, wrist, hand_rotation, volumes: ArmVolumes,
+                grasped_part: str | tuple[str, ...] | None = None) -> tuple[str, str] | None:
+        """The first arm volume found intersecting a part, as (segment, part id), or None
+        (collision queries only: the fast test for searching many candidate postures)."""
         shoulder, elbow, wrist = (np.asarray(p, dtype=float) for p in (shoulder, elbow, wrist))
         hand_rotation = np.asarray(hand_rotation, dtype=float)
         volumes_ = [
-            (np.minimum(shoulder, elbow) - volumes.upper_arm_radius,
+            ("upper arm", np.minimum(shoulder, elbow) - volumes.upper_arm_radius,
              np.maximum(shoulder, elbow) + volumes.upper_arm_radius,
              lambda: _capsule(shoulder, elbow, volumes.upper_arm_radius), ()),
-            (np.minimum(elbow, wrist) - volumes.forearm_radius,
+            ("forearm", np.minimum(elbow, wrist) - volumes.forearm_radius,
              np.maximum(elbow, wrist) + volumes.forearm_radius,
              lambda: _capsule(elbow, wrist, volumes.forearm_radius), ()),
         ]
         centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
         size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
         half = np.abs(hand_rotation) @ (0.5 * np.asarray(size))
-        volumes_.append((centre - half, centre + half,
+        volumes_.append(("hand", centre - half, centre + half,
                          lambda: fcl.CollisionObject(fcl.Box(*size),
                                                      fcl.Transform(hand_rotation, centre)),
                          (*held_parts(grasped_part), *self._own)))
-        for lo, hi, make, exclude in volumes_:
+        for segment, lo, hi, make, exclude in volumes_:
             obj = None
             for pid in self._touching(lo, hi):
                 if pid in exclude:
                     continue
                 obj = obj or make()
                 if self._collide(obj, pid):
-                    return True
-        return False
+                    return segment, pid
+        return None
 
-    def hand_collides(self, wrist, hand_rotation, volumes: ArmVolumes,
-                      grasped_part: str | tuple[str, ...] | None = None) -> bool:
-        """Whether the palm alone intersects a part: fixed by the grasp, it tells a search
-        along the elbow swivel (which moves only the arm) not to start."""
+    def arm_collides(self, shoulder, elbow, wrist, hand_rotation, volumes: ArmVolumes,
+                     grasped_part: str | tuple[str, ...] | None = None) -> bool:
+        """Whether any arm volume intersects a part (:meth:`arm_hit`)."""
+        return self.arm_hit(shoulder, elbow, wrist, hand_rotation, volumes,
+                            grasped_part) is not None
+
+    def hand_hit(self, wrist, hand_rotation, volumes: ArmVolumes,
+                 grasped_part: str | tuple[str, ...] | None = None) -> str | None:
+        """The first part found intersecting the palm alone (its id), or None: fixed by the
+        grasp, it tells a search along the elbow swivel (which moves only the arm) not to
+        start."""
         wrist = np.asarray(wrist, dtype=float)
         hand_rotation = np.asarray(hand_rotation, dtype=float)
         centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
@@ -429,8 +436,13 @@ class CollisionWorld:
             obj = obj or fcl.CollisionObject(fcl.Box(*size),
                                              fcl.Transform(hand_rotation, centre))
             if self._collide(obj, pid):
-                return True
-        return False
+                return pid
+        return None
+
+    def hand_collides(self, wrist, hand_rotation, volumes: ArmVolumes,
+                      grasped_part: str | tuple[str, ...] | None = None) -> bool:
+        """Whether the palm alone intersects a part (:meth:`hand_hit`)."""
+        return self.hand_hit(wrist, hand_rotation, volumes, grasped_part) is not None
 
     def arm_clearance(self, shoulder, elbow, wrist, hand_rotation, volumes: ArmVolumes,
                       grasped_part: str | tuple[str, ...] | None = None,

@@ -75,10 +75,15 @@ class Resolved:
     #: What the posture chose of the hand's freedom (``candidates.FreedomChoice``, as
     #: ``candidates.solution_at`` takes it); None where the search found none.
     choice: FreedomChoice | None = None
+    #: Where none was found: what stopped the postures checked, (segment, part id, how
+    #: many), most often first.
+    blocked: tuple[tuple[str, str, int], ...] = ()
 
     def to_dict(self) -> dict:
         if not self.found:
-            return {"found": False, "reason": self.reason}
+            return {"found": False, "reason": self.reason,
+                    "blocked": [{"segment": seg, "part": part, "postures": n}
+                                for seg, part, n in self.blocked]}
         return {
             "found": True, "reason": self.reason,
             "q_deg": named_joints(self.q_deg), "elbow_mm": to_mm(self.elbow),
