@@ -16,10 +16,11 @@ from workbench.core.analysis import analyze
 from workbench.core.arm import JOINT_NAMES, Arm
 from workbench.core.checks import SEVERITIES, Settings, joint_limit_findings, worst
 from workbench.core.kinematics import forward_many
-from workbench.core.motion import JUMP_DEG, STEP_DEG, task_path
+from workbench.core.motion import JUMP_DEG
 from workbench.core.primitives import Box, Cylinder, PushPoint
 from workbench.core.results import AnalysisResult
 from workbench.core.scene import InteractionPoint, Layout, MeshRef, Part, Task, default_manikins
+from workbench.core.task_path import STEP_DEG, task_path
 from workbench.io.results_file import check_results
 
 MESH = MeshRef("product.glb")
@@ -325,7 +326,8 @@ def _start_at(arm: Arm, point) -> object:
 
 
 def test_a_polyline_carries_the_hand_through_its_points():
-    from workbench.core.motion import follow, polyline_path
+    from workbench.core.motion import follow
+    from workbench.core.task_path import polyline_path
 
     arm = Arm.preset("50M")
     points = np.array([[0.10, 0.35, -0.20], [0.10, 0.45, -0.20], [0.20, 0.45, -0.10]])
@@ -345,7 +347,7 @@ def test_a_polyline_carries_the_hand_through_its_points():
 
 def test_the_papers_elliptic_path_is_its_eq_9():
     """Eq. 9 by hand at s = 90 deg (sin s = 1) and s = sigma (v = 0)."""
-    from workbench.core.motion import elliptic_path
+    from workbench.core.task_path import elliptic_path
 
     centre, a, b, sigma, mu, nu = np.array([0.0, 0.35, -0.05]), 0.06, 0.04, 90.0, 20.0, 5.0
     path = elliptic_path(centre, a, b, sigma, mu, nu, steps=72)

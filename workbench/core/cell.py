@@ -34,7 +34,6 @@ from workbench.core.checks import (
 from workbench.core.collision import Clearance
 from workbench.core.fingers import FINGER_MODES, finger_finding
 from workbench.core.freedom import FLEX
-from workbench.core.motion import moving_sides
 from workbench.core.posture import (
     Candidates,
     Solution,
@@ -46,6 +45,7 @@ from workbench.core.posture import (
 from workbench.core.results import CellResult, HandResult, Natural, Resolved, UnsolvedHand
 from workbench.core.scene import InteractionPoint, ManikinPlacement
 from workbench.core.task_checks import judge_motion
+from workbench.core.task_path import moving_sides
 from workbench.core.transforms import MIRROR_X
 
 __all__ = [

@@ -24,8 +24,9 @@ from workbench.core.checks import (
     rula_score,
 )
 from workbench.core.kinematics import forward_many
-from workbench.core.motion import Motion, TaskPath, follow, moved_target, task_path
+from workbench.core.motion import Motion, follow, moved_target
 from workbench.core.posture import Solution, Target, solve_many
+from workbench.core.task_path import TaskPath, task_path
 from workbench.core.transforms import MIRROR_X
 
 __all__ = ["judge_motion"]
