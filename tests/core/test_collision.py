@@ -80,3 +80,22 @@ def test_the_palm_ends_at_the_knuckles():
         face = WRIST[1] + vol.palm_length + gap  # the wall's near face, ahead of the hand
         world = CollisionWorld({"wall": box((1.0, 0.02, 1.0), (0.0, face + 0.01, -0.30))})
         assert world.hand_collides(WRIST, HAND, vol) is hits
+
+
+def test_the_fast_tests_name_the_first_segment_and_part_in_the_way():
+    """What the collision-free search counts when it says what stopped it: a wall just
+    ahead of the knuckles is met by the palm alone (the forearm and upper arm are clear of
+    it); a slab under the forearm by the forearm. Leaving the palm out (the search has
+    tested it already) finds nothing in the first case."""
+    vol = ArmVolumes.from_anthropometry(preset("50M"))
+    face = WRIST[1] + vol.palm_length - 0.005  # 5 mm into the palm's end
+    ahead = CollisionWorld({"wall": box((1.0, 0.02, 1.0), (0.0, face + 0.01, -0.30))})
+    assert ahead.hand_hit(WRIST, HAND, vol) == "wall"
+    assert ahead.arm_hit(SHOULDER, ELBOW, WRIST, HAND, vol) == ("hand", "wall")
+    assert ahead.arm_hit(SHOULDER, ELBOW, WRIST, HAND, vol, palm=False) is None
+    assert ahead.arm_collides(SHOULDER, ELBOW, WRIST, HAND, vol)
+    under = CollisionWorld({"slab": box((0.2, 0.1, 0.2), (0.0, 0.15, -0.30 - 0.01 - 0.1))})
+    assert under.hand_hit(WRIST, HAND, vol) is None
+    assert under.arm_hit(SHOULDER, ELBOW, WRIST, HAND, vol, palm=False) == ("forearm", "slab")
+    # The grasped part is not in the palm's way.
+    assert ahead.hand_hit(WRIST, HAND, vol, grasped_part="wall") is None

@@ -320,7 +320,8 @@ class _ClearSearch:
                     self.palm_hits.add(frame)
                     self.blocked["hand", palm] += 1
                     continue
-                hit = self.world.arm_hit(at, elbow, wrist, hand_rot, self.volumes, self.part)
+                hit = self.world.arm_hit(at, elbow, wrist, hand_rot, self.volumes, self.part,
+                                         palm=False)  # the palm is clear: just tested
                 if hit is not None:
                     self.blocked[hit] += 1
                     continue

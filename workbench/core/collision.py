@@ -382,9 +382,12 @@ class CollisionWorld:
                 best[:] = [d, pid, name]
 
     def arm_hit(self, shoulder, elbow, wrist, hand_rotation, volumes: ArmVolumes,
-                grasped_part: str | tuple[str, ...] | None = None) -> tuple[str, str] | None:
+                grasped_part: str | tuple[str, ...] | None = None, palm: bool = True
+                ) -> tuple[str, str] | None:
         """The first arm volume found intersecting a part, as (segment, part id), or None
-        (collision queries only: the fast test for searching many candidate postures)."""
+        (collision queries only: the fast test for searching many candidate postures).
+        ``palm=False`` leaves out the palm, for a caller that has tested it
+        (:meth:`hand_hit`)."""
         shoulder, elbow, wrist = (np.asarray(p, dtype=float) for p in (shoulder, elbow, wrist))
         hand_rotation = np.asarray(hand_rotation, dtype=float)
         volumes_ = [
@@ -395,13 +398,14 @@ class CollisionWorld:
              np.maximum(elbow, wrist) + volumes.forearm_radius,
              lambda: _capsule(elbow, wrist, volumes.forearm_radius), ()),
         ]
-        centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
-        size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
-        half = np.abs(hand_rotation) @ (0.5 * np.asarray(size))
-        volumes_.append(("hand", centre - half, centre + half,
-                         lambda: fcl.CollisionObject(fcl.Box(*size),
-                                                     fcl.Transform(hand_rotation, centre)),
-                         (*held_parts(grasped_part), *self._own)))
+        if palm:
+            centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
+            size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
+            half = np.abs(hand_rotation) @ (0.5 * np.asarray(size))
+            volumes_.append(("hand", centre - half, centre + half,
+                             lambda: fcl.CollisionObject(fcl.Box(*size),
+                                                         fcl.Transform(hand_rotation, centre)),
+                             (*held_parts(grasped_part), *self._own)))
         for segment, lo, hi, make, exclude in volumes_:
             obj = None
             for pid in self._touching(lo, hi):
