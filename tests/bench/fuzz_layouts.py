@@ -114,9 +114,11 @@ def main(argv: list[str] | None = None) -> int:
             pass
         done, analysed = counts.pop("CASES", 0), counts.pop("ANALYSED", 0)
         crashed = counts.pop("CRASHED", 0)
+        layouts, sessions = counts.pop("LAYOUTS", 0), counts.pop("SESSIONS", 0)
         elapsed = time.perf_counter() - t0
     broken = sum(n for k, n in counts.items() if k.startswith(("BROKEN", "ANALYSIS")))
-    print(f"{done} cases of {args.cases} (seed {args.seed}) in {elapsed:.0f} s; {len(counts)} "
+    print(f"{done} cases of {args.cases} (seed {args.seed}: {layouts} mutated layouts, "
+          f"{sessions} mutated sessions) in {elapsed:.0f} s; {len(counts)} "
           f"outcome classes; {analysed} loaded layouts analysed, {crashed} crashed; contract "
           f"broken {broken} times\n")
     print("| outcome class | cases | example message |")
@@ -144,7 +146,9 @@ def _campaign(args, ch, seeds, geometries, path, again, counts, examples, t0) ->
         if i and i % 5000 == 0:
             print(f"  {i} cases, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
         counts["CASES"] += 1
-        _, doc = ch.pick(seeds)
+        name, doc = ch.pick(seeds)
+        # which reader the case is for: the mutants of a session or of a layout
+        counts["SESSIONS" if name.endswith(" session") else "LAYOUTS"] += 1
         path.write_bytes(to_bytes(mutate_tree(doc, ch), ch))
         try:
             outcome, what = check_one(path, again, check_meshes=ch.chance(args.meshes),
