@@ -307,6 +307,27 @@ def test_a_session_with_broken_results_opens_its_layout_and_says_why(tmp_path, l
                for w in loaded.layout.warnings), loaded.layout.warnings
 
 
+@pytest.mark.parametrize("breakage, named", [
+    (lambda r: r["cells"][0]["hands"][0].update(wrist_mm="b" * 5000),
+     r"cells\[0\] \(.*\)\.hands\[0\]\.wrist_mm: expected \[x, y, z\] in mm, got 'bbb"),
+    (lambda r: r["cells"][0].update(point="p" * 5000),
+     r"cells\[0\]\.point: 'ppp[p.]*' is not one of the points"),
+    (lambda r: r["cells"][0].update(manikin="\x1b[31m" + "m" * 3000),
+     r"cells\[0\]\.manikin: '\\x1b\[31mmmm[m.]*' is not one of the manikins"),
+])
+def test_a_broken_results_warning_quotes_no_value_whole(tmp_path, layout, breakage, named):
+    """The fuzz campaign's find (seed 12): a 5,000-character string where the results have
+    a position made a 5,000-character warning. Values and ids are quoted short, escaped
+    (no terminal escape reaches the screen), as the layout's own problems are."""
+    results = build_results()
+    breakage(results)
+    path = tmp_path / "s.json"
+    save_session(Session(layout, results), path)
+    (warning,) = [w for w in load_session(path).layout.warnings if w.startswith("results: ")]
+    assert re.search(r"^results: " + named, warning), warning[:300]
+    assert len(warning) < 300 and warning.isprintable(), warning[:300]
+
+
 def test_session_problems_are_prefixed_with_layout(tmp_path):
     doc = {"format": SESSION_FORMAT, "version": 1, "results": [1], "extra": 1,
            "layout": minimal_doc(points=[{"id": "p", "label": "", "grasp_mode": "hook",

@@ -17,6 +17,7 @@ from workbench.core.checks import SEVERITIES
 from workbench.core.results import RESULTS_FORMAT, RESULTS_VERSION
 from workbench.core.scene import TASK_KINDS
 from workbench.core.transforms import is_number
+from workbench.io._layout_json import _show
 
 __all__ = [
     "FORMAT",
@@ -45,6 +46,13 @@ RULA_KNOWN = _RULA_SCORES[:-1] + _RULA_OPTIONAL + _RULA_SCORES[-1:]
 
 # ---------------------------------------------------------------------------------------------
 # Checking the document at the boundary
+
+
+def _named(value: Any) -> str:
+    """An id in a field's path: as it is, if short and printable; else as the file shows it,
+    quoted and clipped (``_show``), so that no message quotes a 5,000-character id whole."""
+    text = str(value)
+    return text if len(text) <= 40 and text.isprintable() else _show(value)
 
 
 def _bad(where: str, problem: str) -> ValueError:
@@ -76,7 +84,7 @@ def _number(obj: Mapping, key: str, where: str, *, nullable: bool = False,
         return
     name, value = found
     if not is_number(value) or not math.isfinite(value):
-        raise _bad(name, f"expected a finite number, got {value!r}")
+        raise _bad(name, f"expected a finite number, got {_show(value)}")
 
 
 def _integer(obj: Mapping, key: str, where: str, *, required: bool = True) -> None:
@@ -84,7 +92,7 @@ def _integer(obj: Mapping, key: str, where: str, *, required: bool = True) -> No
         return
     name, value = found
     if not (isinstance(value, int) and not isinstance(value, bool)):
-        raise _bad(name, f"expected an integer, got {value!r}")
+        raise _bad(name, f"expected an integer, got {_show(value)}")
 
 
 def _string(obj: Mapping, key: str, where: str, *, nullable: bool = False,
@@ -93,9 +101,9 @@ def _string(obj: Mapping, key: str, where: str, *, nullable: bool = False,
         return
     name, value = found
     if not isinstance(value, str):
-        raise _bad(name, f"expected a string, got {value!r}")
+        raise _bad(name, f"expected a string, got {_show(value)}")
     if choices is not None and value not in choices:
-        raise _bad(name, f"expected one of {', '.join(choices)}, got {value!r}")
+        raise _bad(name, f"expected one of {', '.join(choices)}, got {_show(value)}")
 
 
 def _mapping(obj: Mapping, key: str, where: str, *, nullable: bool = False) -> Mapping | None:
@@ -120,7 +128,7 @@ def _vec3(obj: Mapping, key: str, where: str) -> None:
     value = _get(obj, key, where)
     if (not isinstance(value, list | tuple) or len(value) != 3
             or not all(is_number(v) and math.isfinite(v) for v in value)):
-        raise _bad(f"{where}.{key}", f"expected [x, y, z] in mm, got {value!r}")
+        raise _bad(f"{where}.{key}", f"expected [x, y, z] in mm, got {_show(value)}")
 
 
 def is_stub(hand: Mapping) -> bool:
@@ -145,7 +153,7 @@ def _check_clearance(clearance: Mapping, cw: str) -> None:
     _string(clearance, "segment", cw, nullable=True, required=False)
     hit = _sequence(clearance, "parts_hit", cw)
     if not all(isinstance(p, str) for p in hit):
-        raise _bad(f"{cw}.parts_hit", f"expected part names, got {hit!r}")
+        raise _bad(f"{cw}.parts_hit", f"expected part names, got {_show(hit)}")
     if clearance.get("hits") is not None:
         for k, h in enumerate(_sequence(clearance, "hits", cw)):
             hw = f"{cw}.hits[{k}]"
@@ -164,9 +172,9 @@ def _check_placements(results: Mapping, manikin_ids: list[str]) -> None:
         if not isinstance(placements, Mapping):
             raise _bad("placements", "expected an object")
         for mid, check in placements.items():
-            where = f"placements.{mid}"
+            where = f"placements.{_named(mid)}"
             if mid not in manikin_ids:
-                raise _bad(where, f"{mid!r} is not one of the manikins")
+                raise _bad(where, f"{_show(mid)} is not one of the manikins")
             if not isinstance(check, Mapping):
                 raise _bad(where, "expected an object")
             _string(check, "status", where, choices=SEVERITIES)
@@ -179,7 +187,7 @@ def _check_placements(results: Mapping, manikin_ids: list[str]) -> None:
     notes = results.get("notes")
     if notes is not None and not (isinstance(notes, list)
                                   and all(isinstance(n, str) for n in notes)):
-        raise _bad("notes", f"expected a list of sentences, got {notes!r}")
+        raise _bad("notes", f"expected a list of sentences, got {_show(notes)}")
     parts = results.get("parts")
     if parts is not None and not (isinstance(parts, Mapping) and all(
             isinstance(k, str) and isinstance(v, str) for k, v in parts.items())):
@@ -194,7 +202,7 @@ def _check_hand(hand: Mapping, where: str) -> None:
         _check_findings(hand, where)
         return
     if not isinstance(_get(hand, "converged", where), bool):
-        raise _bad(f"{where}.converged", f"expected true or false, got {hand['converged']!r}")
+        raise _bad(f"{where}.converged", f"expected true or false, got {_show(hand['converged'])}")
     q = _mapping(hand, "q_deg", where)
     limits = _mapping(hand, "limits_deg", where)
     for joint in JOINT_NAMES:
@@ -204,7 +212,7 @@ def _check_hand(hand: Mapping, where: str) -> None:
                 or not all(is_number(v) and math.isfinite(v) for v in pair)
                 or not pair[0] < pair[1]):
             raise _bad(f"{where}.limits_deg.{joint}",
-                       f"expected [lower, upper] with lower < upper, got {pair!r}")
+                       f"expected [lower, upper] with lower < upper, got {_show(pair)}")
     for point in POSITIONS:
         _vec3(hand, f"{point}_mm", where)
     _number(hand, "swivel_deg", where)
@@ -219,7 +227,7 @@ def _check_hand(hand: Mapping, where: str) -> None:
         _integer(rula, key, f"{where}.rula", required=False)
     for key, value in rula.items():
         if key not in RULA_KNOWN and value is not None and not is_number(value):
-            raise _bad(f"{where}.rula.{key}", f"expected a number, got {value!r}")
+            raise _bad(f"{where}.rula.{key}", f"expected a number, got {_show(value)}")
 
     clearance = _mapping(hand, "clearance", where, nullable=True)
     if clearance is not None:
@@ -229,7 +237,7 @@ def _check_hand(hand: Mapping, where: str) -> None:
     if resolved is not None:
         rw = f"{where}.resolved"
         if not isinstance(_get(resolved, "found", rw), bool):
-            raise _bad(f"{rw}.found", f"expected true or false, got {resolved['found']!r}")
+            raise _bad(f"{rw}.found", f"expected true or false, got {_show(resolved['found'])}")
         if resolved["found"]:
             rq = _mapping(resolved, "q_deg", rw)
             for joint in JOINT_NAMES:
@@ -262,12 +270,12 @@ def _check_motion(motion: Mapping, where: str) -> None:
         if (not isinstance(row, list | tuple) or len(row) != len(JOINT_NAMES)
                 or not all(is_number(v) and math.isfinite(v) for v in row)):
             raise _bad(f"{where}.q_deg[{i}]", f"expected {len(JOINT_NAMES)} joint angles in "
-                                              f"degrees, got {row!r}")
+                                              f"degrees, got {_show(row)}")
     if not all(isinstance(r, bool) for r in reached):
         raise _bad(f"{where}.reached", "expected true or false for each step")
     at = _sequence(motion, "regrasps_at", where)
     if not all(is_number(v) and math.isfinite(v) for v in at):
-        raise _bad(f"{where}.regrasps_at", f"expected the re-grasps' progress, got {at!r}")
+        raise _bad(f"{where}.regrasps_at", f"expected the re-grasps' progress, got {_show(at)}")
 
 
 def check_results(results: Mapping) -> None:
@@ -293,10 +301,10 @@ def check_results(results: Mapping) -> None:
         raise ValueError(f"results: expected a JSON object (dict), got {type(results).__name__}")
     fmt = _get(results, "format", "")
     if fmt != FORMAT:
-        raise _bad("format", f"expected {FORMAT!r}, got {fmt!r}")
+        raise _bad("format", f"expected {FORMAT!r}, got {_show(fmt)}")
     version = _get(results, "version", "")
     if version not in SUPPORTED_VERSIONS or isinstance(version, bool):
-        raise _bad("version", f"version {version!r} is not supported (this workbench reads "
+        raise _bad("version", f"version {_show(version)} is not supported (this workbench reads "
                    f"{', '.join(map(str, SUPPORTED_VERSIONS))})")
     _string(results, "layout", "")
     _string(results, "layout_file", "", nullable=True, required=False)
@@ -305,7 +313,7 @@ def check_results(results: Mapping) -> None:
     settings = _mapping(results, "settings", "")
     for key, value in settings.items():
         if not (value is None or isinstance(value, str | bool) or is_number(value)):
-            raise _bad(f"settings.{key}", f"expected a number or a string, got {value!r}")
+            raise _bad(f"settings.{key}", f"expected a number or a string, got {_show(value)}")
 
     manikin_ids: list[str] = []
     for i, manikin in enumerate(_sequence(results, "manikins", "")):
@@ -318,7 +326,7 @@ def check_results(results: Mapping) -> None:
         for key in ("stature_mm", "upper_arm_mm", "forearm_mm", "hand_length_mm"):
             _number(manikin, key, where, required=False, nullable=True)
         if manikin["id"] in manikin_ids:
-            raise _bad(f"{where}.id", f"duplicate manikin id {manikin['id']!r}")
+            raise _bad(f"{where}.id", f"duplicate manikin id {_show(manikin['id'])}")
         manikin_ids.append(manikin["id"])
     if not manikin_ids:
         raise _bad("manikins", "no manikins")
@@ -335,7 +343,7 @@ def check_results(results: Mapping) -> None:
         if point.get("position_mm") is not None:
             _vec3(point, "position_mm", where)
         if point["id"] in point_ids:
-            raise _bad(f"{where}.id", f"duplicate point id {point['id']!r}")
+            raise _bad(f"{where}.id", f"duplicate point id {_show(point['id'])}")
         point_ids.append(point["id"])
 
     seen: set[tuple[str, str]] = set()
@@ -347,14 +355,15 @@ def check_results(results: Mapping) -> None:
         _string(cell, "point", where)
         _string(cell, "manikin", where)
         if cell["point"] not in point_ids:
-            raise _bad(f"{where}.point", f"{cell['point']!r} is not one of the points")
+            raise _bad(f"{where}.point", f"{_show(cell['point'])} is not one of the points")
         if cell["manikin"] not in manikin_ids:
-            raise _bad(f"{where}.manikin", f"{cell['manikin']!r} is not one of the manikins")
+            raise _bad(f"{where}.manikin", f"{_show(cell['manikin'])} is not one of the manikins")
         key = (cell["point"], cell["manikin"])
         if key in seen:
-            raise _bad(where, f"a second cell for point {key[0]!r} and manikin {key[1]!r}")
+            raise _bad(where, f"a second cell for point {_show(key[0])} and manikin "
+                              f"{_show(key[1])}")
         seen.add(key)
-        where = f"cells[{i}] ({key[0]} x {key[1]})"
+        where = f"cells[{i}] ({_named(key[0])} x {_named(key[1])})"
         _string(cell, "status", where, choices=SEVERITIES)
         _string(cell, "reason", where, nullable=True)
         _string(cell, "chosen_hand", where, choices=_CHOSEN_HANDS)
@@ -369,7 +378,7 @@ def check_results(results: Mapping) -> None:
         if not sides:  # not evaluated: the findings (or the reason) say why
             if cell["status"] != "problem":
                 raise _bad(f"{where}.hands", "no hand was evaluated, but the cell's status is "
-                           f"{cell['status']!r}, not 'problem'")
+                           f"{_show(cell['status'])}, not 'problem'")
         elif cell["chosen_hand"] == "both":
             if sorted(sides) != ["left", "right"]:
                 raise _bad(f"{where}.hands", f"a 'both' cell needs a right and a left hand, "
@@ -385,5 +394,5 @@ def check_results(results: Mapping) -> None:
             raise _bad("summary", "expected an object")
         for status in SEVERITIES:
             if summary.get(status, 0) != counts[status]:
-                raise _bad(f"summary.{status}", f"{summary.get(status)!r} disagrees with the "
+                raise _bad(f"summary.{status}", f"{_show(summary.get(status))} disagrees with the "
                            f"cells ({counts[status]} {status})")
