@@ -547,3 +547,17 @@ def test_the_limits_are_in_the_published_schema_and_the_format_page():
                   LAYOUT_VALUES_LIMIT, DOCUMENT_VALUES_LIMIT, DEPTH_LIMIT, *COUNT_LIMITS.values(),
                   lf.MAX_FILE_BYTES // 2**20):
         assert f"{value:,}" in limits or f"{value}" in limits, value
+
+
+@pytest.mark.parametrize("node, shown", [
+    (["Body 1", "Lid", "Body 1"], "'Body 1'"),
+    ([1.5, 1.5], "1.5"),  # the fuzz campaign's find (seed 12): a TypeError from json.dumps
+    ([{"a": 1}, {"a": 1}], "an object"),
+])
+def test_a_node_listed_twice_is_named_whatever_it_holds(tmp_path, node, shown):
+    doc = good_doc()
+    doc["parts"][0]["node"] = node
+    problems = check_file(write_json(tmp_path / "twice.json", doc), False).problems
+    assert f"parts[0].node: names the same one twice: {shown}" in problems, problems
+    with pytest.raises(LayoutFileError, match="names the same one twice"):
+        load_layout(tmp_path / "twice.json", False)

@@ -130,6 +130,15 @@ def _count_limits() -> str:
     return ", ".join(f"{n} {key}" for key, n in COUNT_LIMITS.items())
 
 
+def _first_repeated(items: list) -> Any:
+    """The first item of a list that an earlier one equals (the one a uniqueItems error is
+    about)."""
+    for i, item in enumerate(items):
+        if item in items[:i]:
+            return item
+    return None
+
+
 def _describe(err, path: _PathT) -> list[tuple[_PathT, str]]:
     v, expected, inst, schema = err.validator, err.validator_value, err.instance, err.schema
     if v == "required":
@@ -164,7 +173,7 @@ def _describe(err, path: _PathT) -> list[tuple[_PathT, str]]:
         noun = "item" if want.endswith(" 1") else "items"
         return [(path, f"must have {want} {noun}, got {len(inst)}")]
     if v == "uniqueItems":
-        return [(path, f"names the same one twice: {_clip(json.dumps(inst), 200)}")]
+        return [(path, f"names the same one twice: {_show(_first_repeated(inst))}")]
     if v == "minLength":
         return [(path, "must not be empty")]
     if v == "maxLength":
