@@ -352,11 +352,11 @@ def _searched(target: Target, reach_deg: float) -> str:
     return f"the elbow swivel (up to {reach_deg:.0f} deg) and the hand's freedom ({words})"
 
 
-def _blocked_words(blocked: Counter, names=None) -> str:
-    """What stopped a search's postures, most often first (three at most): "190 put the
-    hand into Panel, 10 the upper arm into the body's abdomen"."""
+def _blocked_words(blocked, names=None) -> str:
+    """What stopped a search's postures (``Resolved.blocked``, most often first), three at
+    most: "190 put the hand into Panel, 10 the upper arm into the body's abdomen"."""
     words = [f"{n} {'put ' if i == 0 else ''}the {segment} into {part_names([part], names)}"
-             for i, ((segment, part), n) in enumerate(blocked.most_common(3))]
+             for i, (segment, part, n) in enumerate(blocked[:3])]
     return ", ".join(words)
 
 
@@ -419,7 +419,7 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
                         choice=cand.choice(k))
     blocked = tuple((segment, part, n) for (segment, part), n in search.blocked.most_common())
     stopped = (f"; of the {search.queries} postures checked, "
-               f"{_blocked_words(search.blocked, names)}" if search.blocked else "")
+               f"{_blocked_words(blocked, names)}" if blocked else "")
     if exhausted:
         what = ("the live drag's search budget; the full analysis searches further"
                 if max_checks < _MAX_CHECKS else "the search's budget")

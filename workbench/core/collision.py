@@ -124,6 +124,13 @@ def _capsule(p0, p1, radius) -> fcl.CollisionObject:
     return fcl.CollisionObject(fcl.Capsule(radius, length), fcl.Transform(quat, 0.5 * (p0 + p1)))
 
 
+def _palm_box(wrist, hand_rotation, volumes: ArmVolumes) -> tuple[np.ndarray, tuple]:
+    """The palm's box: its centre (half a palm length distal of the wrist, along the hand's
+    z) and its size (breadth, thickness, length) in the hand frame."""
+    centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
+    return centre, (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
+
+
 def _bvh(vertices, faces):
     """An fcl BVH collision object of a triangle mesh at the identity, and its vertices;
     ``None`` for a mesh without faces (nothing to collide with)."""
@@ -393,27 +400,20 @@ class CollisionWorld:
         volumes_ = [
             ("upper arm", np.minimum(shoulder, elbow) - volumes.upper_arm_radius,
              np.maximum(shoulder, elbow) + volumes.upper_arm_radius,
-             lambda: _capsule(shoulder, elbow, volumes.upper_arm_radius), ()),
+             lambda: _capsule(shoulder, elbow, volumes.upper_arm_radius)),
             ("forearm", np.minimum(elbow, wrist) - volumes.forearm_radius,
              np.maximum(elbow, wrist) + volumes.forearm_radius,
-             lambda: _capsule(elbow, wrist, volumes.forearm_radius), ()),
+             lambda: _capsule(elbow, wrist, volumes.forearm_radius)),
         ]
-        if palm:
-            centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
-            size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
-            half = np.abs(hand_rotation) @ (0.5 * np.asarray(size))
-            volumes_.append(("hand", centre - half, centre + half,
-                             lambda: fcl.CollisionObject(fcl.Box(*size),
-                                                         fcl.Transform(hand_rotation, centre)),
-                             (*held_parts(grasped_part), *self._own)))
-        for segment, lo, hi, make, exclude in volumes_:
+        for segment, lo, hi, make in volumes_:
             obj = None
             for pid in self._touching(lo, hi):
-                if pid in exclude:
-                    continue
                 obj = obj or make()
                 if self._collide(obj, pid):
                     return segment, pid
+        if palm and (pid := self.hand_hit(wrist, hand_rotation, volumes,
+                                          grasped_part)) is not None:
+            return "hand", pid
         return None
 
     def arm_collides(self, shoulder, elbow, wrist, hand_rotation, volumes: ArmVolumes,
@@ -429,8 +429,7 @@ class CollisionWorld:
         start."""
         wrist = np.asarray(wrist, dtype=float)
         hand_rotation = np.asarray(hand_rotation, dtype=float)
-        centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
-        size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
+        centre, size = _palm_box(wrist, hand_rotation, volumes)
         half = np.abs(hand_rotation) @ (0.5 * np.asarray(size))
         held = (*held_parts(grasped_part), *self._own)
         obj = None
@@ -469,8 +468,7 @@ class CollisionWorld:
         self._capsule_clearance("forearm", elbow, wrist, volumes.forearm_radius, (), best, hits,
                                 contact)
         hand_rotation = np.asarray(hand_rotation, dtype=float)
-        centre = wrist + hand_rotation[:, 2] * (0.5 * volumes.palm_length)
-        size = (volumes.hand_breadth, volumes.hand_thickness, volumes.palm_length)
+        centre, size = _palm_box(wrist, hand_rotation, volumes)
         self._box_clearance("hand", centre, hand_rotation, size, contact, best, hits)
         return Clearance(best[0], best[1], best[2], tuple(hits))
 
