@@ -42,12 +42,10 @@ def closeup_camera(view, posture_direction) -> None:
             # the forearm's wrist end does not hide the hand it carries
             short = w + min(0.5 * length, 2.5 * r_fore) * back / length
             segments += [(s, e, r_upper), (e, short, r_fore)]
-        occluders = [view._cache.polydata(p) for p in view.layout.parts
-                     if p.id != point.part and p.id not in view.errors]
         direction = cameras.choose_closeup_direction(
             frames, pts, forward=meta["forward"], room_m=room, hand_length_m=hand_m,
             hand_breadth_m=float(body.hand_breadth_m), prefer=posture_direction,
-            arm_segments=segments, occluders=occluders + meta["body_polys"])
+            arm_segments=segments, occluders=view._occluders())
     cameras.fit_closeup(view.renderer, direction, pts, room)
 
 

@@ -283,6 +283,19 @@ class ScenePostures:
         ls = manikin.shoulder2world("left")[:3, 3]
         return [rs, ls, 0.5 * (rs + ls) + 0.12 * body[:3, 2]]
 
+    def _occluders(self) -> cameras.Occluders:
+        """What can hide the shown posture from a camera: the parts but the control's own,
+        and the body drawn; built once for the posture's pictures (the whole view and the
+        close-up), and again only when the parts or the body drawn change."""
+        point = self.layout.point(self._posture_meta["point"])
+        polys = [self._cache.polydata(p) for p in self.layout.parts
+                 if p.id != point.part and p.id not in self.errors]
+        polys += self._posture_meta["body_polys"]
+        key = tuple((id(p), p.GetMTime()) for p in polys)  # polys kept with it: ids stay
+        if self._occluders_built is None or self._occluders_built[0] != key:
+            self._occluders_built = (key, cameras.Occluders(polys), polys)
+        return self._occluders_built[1]
+
     def _posture_camera(self) -> None:
         meta = self._posture_meta
         arms = meta["arms"]
@@ -304,9 +317,6 @@ class ScenePostures:
         else:
             s = e = w = g = pts.mean(axis=0)
             lateral = np.array([1.0, 0.0, 0.0])
-        occluders = [self._cache.polydata(p) for p in self.layout.parts
-                     if p.id != point.part and p.id not in self.errors]
-        occluders += meta["body_polys"]
         direction = cameras.choose_posture_direction(
-            s, e, w, g, forward=meta["forward"], lateral=lateral, occluders=occluders)
+            s, e, w, g, forward=meta["forward"], lateral=lateral, occluders=self._occluders())
         cameras.fit_camera(self.renderer, direction, (0.0, 0.0, 1.0), bounds)

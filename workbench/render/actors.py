@@ -385,6 +385,12 @@ def primitive_actor(primitive, color=colours.PRIMITIVE_RGB, opacity: float = 1.0
     return _actor(poly, color, opacity, ambient=0.25, diffuse=0.75, specular=0.3)
 
 
+#: Facets round a status marker's ball: within 2 % of its radius (0.2 mm for 9 mm) of a
+#: sphere. A report's pictures draw 30 of them, and a software renderer's time goes with
+#: the triangles (docs/performance.md): 28 made each marker 730 triangles for nothing seen.
+MARKER_RESOLUTION = 16
+
+
 def point_marker(position, status_color, radius_m: float = 0.009, stem_from=None) -> vtkActor:
     """A status marker: a ball at ``position``, on a thin stem from ``stem_from`` if given.
 
@@ -392,7 +398,7 @@ def point_marker(position, status_color, radius_m: float = 0.009, stem_from=None
     colour from every side (the status is the message, not the shape).
     """
     p = check_finite(position, "position", (3,))
-    polys = [_sphere_poly(p, radius_m, resolution=28)]
+    polys = [_sphere_poly(p, radius_m, resolution=MARKER_RESOLUTION)]
     if stem_from is not None:
         s = check_finite(stem_from, "stem_from", (3,))
         if np.linalg.norm(p - s) > radius_m:

@@ -18,6 +18,7 @@ from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
 __all__ = [
     "CLOSEUP_MARGIN_HAND_LENGTHS",
     "STANDARD_VIEWS",
+    "Occluders",
     "choose_posture_direction",
     "closeup_points",
     "fit_camera",
@@ -181,22 +182,33 @@ def _fibonacci_directions(n: int) -> np.ndarray:
     return np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
 
 
-def _locator(occluders):
-    """A cell locator over ``vtkPolyData`` occluders, or None when there are none."""
-    from vtkmodules.vtkFiltersCore import vtkAppendPolyData
+class Occluders:
+    """What can hide a point from a camera: ``vtkPolyData`` occluders joined under one cell
+    locator. Build it once for several choices of a camera (a report's two pictures of a
+    cell cast against the same parts and body) and pass it as their ``occluders``."""
 
-    polys = [p for p in occluders if p is not None and p.GetNumberOfCells() > 0]
-    if not polys:
-        return None
-    app = vtkAppendPolyData()
-    for p in polys:
-        app.AddInputData(p)
-    app.Update()
-    data = app.GetOutput()
-    loc = vtkStaticCellLocator()
-    loc.SetDataSet(data)
-    loc.BuildLocator()
-    return loc, data
+    def __init__(self, polys) -> None:
+        from vtkmodules.vtkFiltersCore import vtkAppendPolyData
+
+        polys = [p for p in polys if p is not None and p.GetNumberOfCells() > 0]
+        self.locator = None
+        if polys:
+            app = vtkAppendPolyData()
+            for p in polys:
+                app.AddInputData(p)
+            app.Update()
+            self._data = app.GetOutput()
+            self.locator = vtkStaticCellLocator()
+            self.locator.SetDataSet(self._data)
+            self.locator.BuildLocator()
+
+
+def _locator(occluders):
+    """The cell locator of ``occluders`` (an :class:`Occluders` or a sequence of
+    ``vtkPolyData``), or None when there are none."""
+    if not isinstance(occluders, Occluders):
+        occluders = Occluders(occluders)
+    return occluders.locator
 
 
 def choose_posture_direction(shoulder, elbow, wrist, grasp, *, forward, lateral,
@@ -209,7 +221,8 @@ def choose_posture_direction(shoulder, elbow, wrist, grasp, *, forward, lateral,
       neither its elbow angle nor its swivel (weight 0.8);
     - **unhidden**: the fraction of the arm's joints, segment midpoints and the grasp point
       not behind a product part or the body, by ray casts against ``occluders``
-      (``vtkPolyData``: the parts other than the control's own, the body sketch) (weight 1.5);
+      (``vtkPolyData``: the parts other than the control's own, the body sketch; or their
+      :class:`Occluders`) (weight 1.5);
     - **from above** (elevation up to 45 deg, weight 0.4) and **from the person's side** of
       the product (``-forward``, weight 0.5), which is where a designer expects to stand;
       directions from behind the product are not considered;
@@ -240,9 +253,8 @@ def choose_posture_direction(shoulder, elbow, wrist, grasp, *, forward, lateral,
     score = (0.8 * face_on + 0.4 * elevation + 0.5 * person_side + 0.5 * outside
              + 0.4 * np.minimum(person_side, outside))
     samples = np.array([s, e, w, g, 0.5 * (s + e), 0.5 * (e + w), 0.5 * (w + g)])
-    located = _locator(occluders)
-    if located is not None:
-        loc, _ = located
+    loc = _locator(occluders)
+    if loc is not None:
         centre = samples.mean(axis=0)
         reach = 4.0 * float(np.max(np.linalg.norm(samples - centre, axis=1))) + 0.5
         # Only the most promising candidates are ray cast (cheapest first).
@@ -388,7 +400,8 @@ def choose_closeup_direction(hand_frames, frame_points, *, forward, room_m: floa
       fingers are seen in profile round the control (weight 1.0);
     - **unhidden**: the share of the hand's points (:func:`closeup_samples`) and, counting
       half as much, of ``frame_points`` (the control's outline) not behind a
-      product part, the body (``occluders``, ``vtkPolyData``) or the arm's own segments
+      product part, the body (``occluders``: ``vtkPolyData`` or :class:`Occluders`) or
+      the arm's own segments
       (``arm_segments``: ``(p0, p1, radius)``), ray cast from where the close-up's camera
       will stand (weight 2.0);
     - **from the person's side** (``-forward``, weight 0.4), **from above** (weight 0.2)
@@ -424,7 +437,7 @@ def choose_closeup_direction(hand_frames, frame_points, *, forward, room_m: floa
     centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
     radius = float(np.max(np.linalg.norm(pts - centre, axis=1))) + room_m
     distance = radius / np.tan(np.radians(15.0))  # VTK's 30 deg view angle
-    located = _locator(occluders)
+    loc = _locator(occluders)
     order = np.argsort(-score)[:48]
     ids, hit_pts = vtkIdList(), vtkPoints()
     # The lines of sight of every candidate camera to every sample (stopping just short of
@@ -440,8 +453,7 @@ def choose_closeup_direction(hand_frames, frame_points, *, forward, room_m: floa
     shadowed = shadowed.reshape(len(order), len(samples))
     for j, k in enumerate(order):
         cam, ends, hidden = cams[j], all_ends[j], shadowed[j].copy()
-        if located is not None:
-            loc, _ = located
+        if loc is not None:
             for i, end in enumerate(ends):
                 if not hidden[i] and loc.IntersectWithLine(cam, end, 1e-6, hit_pts, ids) \
                         and ids.GetNumberOfIds():

@@ -166,6 +166,7 @@ class SceneView(ScenePicking, ScenePostures, SceneEnvelopes):
         self._preview = None  # the proposed primitive shown, if any
         self._patch: tuple[str, np.ndarray] | None = None  # (part id, face ids) shown
         self._picker: vtkCellPicker | None = None
+        self._occluders_built: tuple | None = None  # (key, Occluders, the polys kept)
         self._connections: list[tuple] = []
         self._closed = False
         self._people = people
@@ -550,6 +551,7 @@ class SceneView(ScenePicking, ScenePostures, SceneEnvelopes):
         self._patch = None
         self._picker = None
         self._body_cache.clear()
+        self._occluders_built = None
         self._closed = True
 
 
