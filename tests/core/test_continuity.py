@@ -10,6 +10,8 @@ bar and a handle in a power grip, a knob pinched facing the person and on a desk
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 
@@ -51,6 +53,12 @@ LINES = [
     ("knob facing the person, down", "pad_to_pad", 0.015,
      lambda p: Cylinder(p, (0.0, -1.0, 0.0), 0.015, 0.02), (0.0, 0.45, 0.10),
      (0.0, 0.45, -0.40)),
+    # A 2 mm scan of a knob 40 cm ahead at elbow height found its grasp flickering between
+    # sides (pronation 58 and 28 deg, the verdict ok, warning, ok, warning) where the search
+    # missed the most natural side's basin.
+    ("knob facing the person, across at elbow height", "pad_to_pad", 0.02,
+     lambda p: Cylinder(p, (0.0, -1.0, 0.0), 0.02, 0.025), (-0.20, 0.40, -0.2825),
+     (-0.16, 0.40, -0.2825)),
     ("knob on a desk, outwards", "pad_to_pad", 0.02,
      lambda p: Cylinder(p, (0.0, 0.0, 1.0), 0.02, 0.02), (0.05, 0.20, -0.35),
      (0.05, 0.55, -0.35)),
@@ -81,3 +89,26 @@ def test_the_issues_one_millimetre_example_no_longer_flips():
     assert a.converged and b.converged
     assert np.max(np.abs(a.q - b.q)) < MAX_JUMP_DEG
     assert not a.joints_at_limit and not b.joints_at_limit
+
+
+def test_a_knobs_verdict_does_not_flicker_as_it_moves_across():
+    """The designer's view of the same scan: the knob moved 2 mm at a time across the 50M's
+    right shoulder line keeps one verdict, or changes it once (here it said ok, warning,
+    ok, warning, ok within 14 mm, the grasp flipping sides)."""
+    from workbench.core.analysis import analyze
+    from workbench.core.scene import InteractionPoint, Layout, default_manikins
+
+    xs = np.arange(0.0, 0.0301, 0.002)
+    points = [InteractionPoint(f"k{i}", f"Knob {i}", Cylinder((x, 0.40, 1.10), (0.0, -1.0, 0.0),
+                                                              0.02, 0.025), "pad_to_pad", "right")
+              for i, x in enumerate(xs)]
+    layout = Layout(name="knob scan", parts=[], points=points,
+                    manikins=[m for m in default_manikins() if m.id == "50M"])
+    result = analyze(layout, None)
+    status = {c.point: c.status for c in result.cells}
+    seen = [status[p.id] for p in points]
+    changes = sum(a != b for a, b in pairwise(seen))
+    assert changes <= 1, f"the verdict changes {changes} times over 30 mm: {seen}"
+    q = np.array([next(c for c in result.cells if c.point == p.id).hands[0].solution.q
+                  for p in points])
+    assert np.abs(np.diff(q, axis=0)).max() < 10.0

@@ -61,6 +61,7 @@ from workbench.core.freedom_search import (
     LIMIT_ZONE,
     SCALE_SWIVEL,
     SCALE_WRIST,
+    _frame_best,
     _frame_family,
     _grasp_frame,
     _hand_arm,
@@ -116,6 +117,73 @@ def _distinct(qa, qb):
         if abs(_wrap(qa[j] - qb[j])) > math.radians(10.0):
             return True
     return False
+
+
+#: A round control's other sides, searched again from (``_other_sides``): ``SIDES`` round
+#: it (every 30 deg), at most ``SIDE_SEARCHES`` of them, none within ``SIDE_NEAR`` of a side
+#: a search already ended at. ENGINEERING CHOICES, measured on knobs pinched along lines of
+#: 2 mm steps (docs/validation.md): 14 jumps of a joint by more than 10 deg between
+#: neighbours before, 2 after.
+SIDES = 12
+SIDE_SEARCHES = 6
+SIDE_NEAR = math.radians(25.0)
+
+
+@njit(cache=_CACHE)
+def _other_sides(arm, target, theta0, flip, free, n_free, base, theta_out, q_out):
+    """The best posture of searches from ``base`` (a posture's freedom parameters) taken
+    round a round control (its ``around``) to every other side, each at the most natural of
+    the fingers' tilts there, the most natural starts first: (cost, inside, swivel), the
+    posture in theta_out and q_out (cost 1e301: none inside the limits).
+
+    The sweeps' grid can miss a basin near the joint limits, where the most natural grasp
+    of a knob often lies, and a start on the ridge between two basins falls into either as
+    the target moves by a millimetre: the chosen grasp, and the verdict, flickered."""
+    slots = target.slots
+    n = SIDES - 1
+    step = 2.0 * math.pi / SIDES
+    starts = np.empty((n, N_PARAMS))
+    start_cost = np.full(n, 1e301)
+    start_d = np.zeros(n)
+    th = np.empty(N_PARAMS)
+    for k in range(n):
+        th[:] = base
+        th[AROUND] = _wrap(base[AROUND] + step * (k + 1))
+        c, d = _frame_best(arm, target, th, theta0, flip)
+        spin = th[SPIN]
+        if slots[SPIN, 0] == BOUNDED:  # another side, another tilt of the fingers
+            for j in range(5):
+                th[SPIN] = slots[SPIN, 1] + (slots[SPIN, 2] - slots[SPIN, 1]) * j / 4.0
+                cj, dj = _frame_best(arm, target, th, theta0, flip)
+                if cj < c:
+                    c, d, spin = cj, dj, th[SPIN]
+        th[SPIN] = spin
+        starts[k] = th
+        start_cost[k], start_d[k] = c, d
+    ended = np.empty(SIDE_SEARCHES + 1)
+    ended[0] = base[AROUND]
+    n_ended = 1
+    best_cost, best_swivel = 1e301, 0.0
+    theta = np.empty(N_PARAMS)
+    q = np.empty(7)
+    for k in np.argsort(start_cost):
+        if start_cost[k] > 1e300 or n_ended > SIDE_SEARCHES:
+            break
+        known = False
+        for j in range(n_ended):
+            known |= abs(_wrap(starts[k, AROUND] - ended[j])) < SIDE_NEAR
+        if known:
+            continue
+        th[:] = starts[k]
+        cost, inside, phi, delta = _optimise(arm, target, th, theta0, start_d[k], flip, free,
+                                             n_free, theta, q)
+        ended[n_ended] = theta[AROUND]
+        n_ended += 1
+        if inside and cost < best_cost:
+            best_cost, best_swivel = cost, phi + delta
+            theta_out[:] = theta
+            q_out[:] = q
+    return best_cost, best_cost < 1e300, best_swivel
 
 
 @njit(cache=_CACHE)
@@ -188,6 +256,19 @@ def _solve_free(arm, g_fore_functional, target, stage_q, stage_sw, theta_out):
                     best_theta[:] = theta
                     best_flip, best_inside = flip, inside
                     best_swivel = phi + delta
+    if best_inside and slots[AROUND, 0] == PERIODIC:  # a round control: its other sides
+        cost, inside, swivel_k = _other_sides(arm, target, theta0, best_flip, free, n_free,
+                                              best_theta.copy(), theta, q)
+        if inside:
+            if n_found < 32:
+                found[n_found] = q
+                costs[n_found] = cost
+                n_found += 1
+            if cost < best_cost:
+                best_cost = cost
+                best_q[:] = q
+                best_theta[:] = theta
+                best_swivel = swivel_k
     for i in range(n_found):
         if costs[i] < alt_cost and costs[i] >= best_cost and _distinct(found[i], best_q):
             alt_cost = costs[i]
