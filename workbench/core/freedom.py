@@ -187,6 +187,17 @@ def _other_sides(arm, target, theta0, flip, free, n_free, base, theta_out, q_out
 
 
 @njit(cache=_CACHE)
+def _kept(found, costs, n_found, q, cost):
+    """Keep a posture a search ended at (up to ``len(costs)``), for the runner-up's cost:
+    the count kept."""
+    if n_found < costs.shape[0]:
+        found[n_found] = q
+        costs[n_found] = cost
+        return n_found + 1
+    return n_found
+
+
+@njit(cache=_CACHE)
 def _solve_free(arm, g_fore_functional, target, stage_q, stage_sw, theta_out):
     """Stages 1-3 for one target with freedom (a ``FreedomTarget``); returns (feasible,
     flipped, cost, alt_cost)."""
@@ -246,10 +257,7 @@ def _solve_free(arm, g_fore_functional, target, stage_q, stage_sw, theta_out):
                                                      n_free, theta, q)
                 if not inside:
                     continue
-                if n_found < 32:
-                    found[n_found] = q
-                    costs[n_found] = cost
-                    n_found += 1
+                n_found = _kept(found, costs, n_found, q, cost)
                 if cost < best_cost:
                     best_cost = cost
                     best_q[:] = q
@@ -260,10 +268,7 @@ def _solve_free(arm, g_fore_functional, target, stage_q, stage_sw, theta_out):
         cost, inside, swivel_k = _other_sides(arm, target, theta0, best_flip, free, n_free,
                                               best_theta.copy(), theta, q)
         if inside:
-            if n_found < 32:
-                found[n_found] = q
-                costs[n_found] = cost
-                n_found += 1
+            n_found = _kept(found, costs, n_found, q, cost)
             if cost < best_cost:
                 best_cost = cost
                 best_q[:] = q
