@@ -265,6 +265,7 @@ def _solve_free(arm, g_fore_functional, target, stage_q, stage_sw, theta_out):
                     best_flip, best_inside = flip, inside
                     best_swivel = phi + delta
     if best_inside and slots[AROUND, 0] == PERIODIC:  # a round control: its other sides
+        _start(target, best_flip, g_f, theta0)  # the cost's reference for that way round
         cost, inside, swivel_k = _other_sides(arm, target, theta0, best_flip, free, n_free,
                                               best_theta.copy(), theta, q)
         if inside:
