@@ -125,6 +125,8 @@ def _distinct(qa, qb):
 #: 2 mm steps (docs/validation.md): 14 jumps of a joint by more than 10 deg between
 #: neighbours before, 2 after.
 SIDES = 12
+#: The fingers' tilts (``spin``) tried on each side, evenly over their range.
+SIDE_TILTS = 5
 SIDE_SEARCHES = 6
 SIDE_NEAR = math.radians(25.0)
 
@@ -152,8 +154,9 @@ def _other_sides(arm, target, theta0, flip, free, n_free, base, theta_out, q_out
         c, d = _frame_best(arm, target, th, theta0, flip)
         spin = th[SPIN]
         if slots[SPIN, 0] == BOUNDED:  # another side, another tilt of the fingers
-            for j in range(5):
-                th[SPIN] = slots[SPIN, 1] + (slots[SPIN, 2] - slots[SPIN, 1]) * j / 4.0
+            for j in range(SIDE_TILTS):
+                th[SPIN] = slots[SPIN, 1] + (slots[SPIN, 2] - slots[SPIN, 1]) * j / (
+                    SIDE_TILTS - 1)
                 cj, dj = _frame_best(arm, target, th, theta0, flip)
                 if cj < c:
                     c, d, spin = cj, dj, th[SPIN]

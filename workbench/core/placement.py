@@ -24,6 +24,7 @@ from workbench.core.collision import Clearance, CollisionWorld
 from workbench.core.scene import ManikinPlacement, default_manikins
 
 __all__ = [
+    "BODY_FACETS",
     "DEFAULT_SEAT_HEIGHT_M",
     "FRONT_CLEARANCE_M",
     "POINT_OFF_PART_M",
@@ -69,6 +70,11 @@ OWN_BODY_TOLERANCE_M = 0.02
 #: The segments the arm may not pass through (the shoulders and the neck are where it
 #: starts; the legs below the knees are out of its way).
 _ARM_OBSTACLES = ("head", "chest", "abdomen", "pelvis", "right thigh", "left thigh")
+#: Facets of a body segment's mesh as the arm's obstacle, and as drawn (``BodySegment.mesh``'s
+#: ``around`` and ``down``): within 1.1 mm of the shrunk surface for a 130 mm trunk's radius,
+#: a quarter of the default 48 x 24's faces (each BVH is built for every analysis, and a
+#: software renderer's time goes with the triangles drawn).
+BODY_FACETS = (24, 12)
 
 
 def own_body(manikin: ManikinPlacement, floor_z: float | None = None
@@ -78,9 +84,7 @@ def own_body(manikin: ManikinPlacement, floor_z: float | None = None
     a reason calls them ("the body's chest"). Join them to the product's collision world
     (``CollisionWorld.joined``) so that the search for a clear posture keeps the elbow out
     of the belly."""
-    # 24 x 12 facets: within 1.1 mm of the shrunk surface for a 130 mm trunk's radius, and
-    # a quarter of the drawn mesh's faces (each BVH is built for every analysis).
-    return {f"the body's {s.name}": s.mesh(OWN_BODY_TOLERANCE_M, 24, 12)
+    return {f"the body's {s.name}": s.mesh(OWN_BODY_TOLERANCE_M, *BODY_FACETS)
             for s in placed_body(manikin, floor_z) if s.name in _ARM_OBSTACLES
             and s.radius > OWN_BODY_TOLERANCE_M}
 

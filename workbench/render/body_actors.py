@@ -16,7 +16,7 @@ from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
 from vtkmodules.vtkRenderingCore import vtkActor, vtkProp
 
 from workbench.core.body import BodySegment, floor_height, seat
-from workbench.core.placement import placed_body
+from workbench.core.placement import BODY_FACETS, placed_body
 from workbench.core.scene import ManikinPlacement
 from workbench.render import actors, colours
 
@@ -39,16 +39,9 @@ def _polydata(vertices, faces):
     return normals.GetOutput()
 
 
-#: Facets round a drawn body segment (``BodySegment.mesh``'s ``around`` and ``down``): as
-#: the collision check's own body (``core.placement.own_body``), within 1.1 mm of a 130 mm
-#: trunk; a quarter of the triangles of the default 48 x 24, which a software renderer's
-#: time goes with (a posture picture's faint body was 35,000 of its 75,000 triangles).
-SEGMENT_FACETS = (24, 12)
-
-
 def swept_sphere_actor(segment, color=colours.BODY_RGB, opacity: float = 1.0) -> vtkActor:
     """A body segment (:class:`workbench.core.body.BodySegment`) as a solid."""
-    return actors._actor(_polydata(*segment.mesh(0.0, *SEGMENT_FACETS)), color, opacity)
+    return actors._actor(_polydata(*segment.mesh(0.0, *BODY_FACETS)), color, opacity)
 
 
 def _box_actor(centre, size, body2world, color, opacity) -> vtkActor:
@@ -58,7 +51,7 @@ def _box_actor(centre, size, body2world, color, opacity) -> vtkActor:
     radius = float(min(0.01, half.min()))
     box = BodySegment("seat", rot @ centre + body2world[:3, 3], rot,
                       np.maximum(half - radius, 0.0), radius)
-    return actors._actor(_polydata(*box.mesh(0.0, *SEGMENT_FACETS)), color, opacity)
+    return actors._actor(_polydata(*box.mesh(0.0, *BODY_FACETS)), color, opacity)
 
 
 def floor_grid_actor(lo, hi, z: float, step_m: float = 0.25) -> vtkActor:
