@@ -214,6 +214,30 @@ def test_a_knob_whose_static_grasp_runs_out_of_range_is_taken_wound_up():
     np.testing.assert_allclose(short.motion.q_deg[0], short.solution.q, atol=1e-6)
 
 
+def test_a_quarter_turn_of_a_knob_ahead_of_the_shoulder_brings_no_joint_near_a_limit():
+    """The forearm turns through 160 deg (80 each way: Norkin & White, the AAOS column), so a
+    quarter turn leaves it 35 deg at each end, more than the 16 deg of its near-limit bands:
+    a person turning a knob ahead of the shoulder at elbow to chest height takes it so that
+    the turn goes with room to spare (end-state comfort), and an ergonomist would not flag
+    the turn. Knobs facing the 50M ahead of the right shoulder, 350 and 450 mm ahead at
+    1.1 m and 450 mm ahead at 1.2 m, turned a quarter either way: the turn's verdict is ok
+    (the knob's static posture is judged by its own findings)."""
+    where = [(0.35, 1.1), (0.45, 1.1), (0.45, 1.2)]
+    points = [InteractionPoint(f"k{i}", f"Knob {ahead} m ahead at {high} m, {angle:+.0f} deg",
+                               Cylinder(centre=(0.20, ahead, high), axis=(0, -1, 0),
+                                        radius=0.018, length=0.02),
+                               "pad_to_pad", "right", task=Task("turn", angle_deg=angle))
+              for i, ((ahead, high), angle) in enumerate(
+                  (w, a) for w in where for a in (90.0, -90.0))]
+    layout = Layout(name="knobs", parts=[], points=points,
+                    manikins=[m for m in default_manikins() if m.id == "50M"])
+    result = analyze(layout)
+    labels = {p.id: p.label for p in points}
+    flagged = {labels[c.point]: _task_finding(c.hands[0]).reason for c in result.cells
+               if _task_finding(c.hands[0]).severity != "ok"}
+    assert not flagged, flagged
+
+
 def test_a_knob_on_a_panel_at_shoulder_height_turned_a_quarter_is_within_reach_and_range():
     """Third-party CAD (the Heathkit knob, 28.7 x 14.2 mm) on a panel 450 mm ahead at 1.2 m,
     pinched and turned 90 deg: an everyday control, well inside every manikin's reach
@@ -421,14 +445,15 @@ def test_a_tasks_rula_counts_only_where_the_motion_holds_it(monkeypatch, high_st
 
     calls = []
 
-    def scores(*args, **kwargs):  # step 0 first, then the moved steps in order
+    def scores(*args, **kwargs):  # each motion judged: step 0 first, then the moved steps
         calls.append(None)
-        step = len(calls) - 1
+        step = (len(calls) - 1) % 19
         return SimpleNamespace(arm_wrist_score=5 if 1 <= step <= high_steps else 3)
 
     monkeypatch.setattr(task_checks, "rula_score", scores)
     _, hand = _analyze(_knob(90.0))
-    assert len(calls) == len(hand.motion.path) == 19
+    assert len(hand.motion.path) == 19
+    assert len(calls) % 19 == 0  # every step of each way of taking the knob that was judged
     reason = _task_finding(hand).reason
     assert ("RULA arm and wrist score 5" in reason) is reported, reason
     if reported:

@@ -17,7 +17,7 @@ takes it again, and so does the motion (``regrasp``): the most natural grasp of 
 as it is turned then, from which the turn goes on. A push or a pull cannot be re-grasped.
 A turn also starts as a person takes a knob to turn it: where the resting grasp could not
 finish it within the joint ranges, the hand takes the knob wound up against the turn
-(:func:`_wound_start`).
+(:func:`turn_starts`).
 
 Product frame, metres and radians inside; the hand's own grasp (fingers as the static
 posture chose them) is kept along the whole motion.
@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -41,6 +41,7 @@ from workbench.core.posture import (
     Solution,
     Target,
     candidate_postures,
+    solution_at,
     solve_many,
     swivel_postures,
 )
@@ -53,6 +54,7 @@ __all__ = [
     "Obstacles",
     "follow",
     "moved_target",
+    "turn_starts",
 ]
 
 #: Continuity: between two steps no joint may change by more than this (deg); a larger
@@ -160,7 +162,8 @@ def _reaches(arm: Arm, q_deg: np.ndarray, grasp: np.ndarray) -> np.ndarray:
 def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray,
            settings: Settings,
            regrasp: Callable[[int], Solution | None] | None = None,
-           obstacles: Obstacles | None = None, target: Target | None = None) -> Motion:
+           obstacles: Obstacles | None = None, target: Target | None = None,
+           taken: tuple[Solution, float] | None = None) -> Motion:
     """The arm at every step of ``path``, from the static posture ``start`` (step 0).
 
     At each step the hand holds the moved control; of the postures that do (the step's
@@ -191,14 +194,17 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
     target : Target, optional
         The static posture's target with the hand's freedom: a round control that the
         static grasp cannot turn all the way is taken otherwise to start where one serves
-        (:func:`_wound_start`).
+        (the first of :func:`turn_starts`).
+    taken : (Solution, float), optional
+        How the hand takes the control to start (one of :func:`turn_starts`: the posture
+        and how far its grasp is turned from ``start``'s, deg), instead of the first.
     """
     clear = None if obstacles is None else (
         lambda q, i: obstacles.first_clear(np.asarray(q)[None], i) == 0)
-    wound_deg = 0.0
-    if regrasp is not None and path.round:
-        start, wound_deg = _wound_start(arm, path, start, world2shoulder, settings, obstacles,
-                                        target)
+    if taken is None and regrasp is not None and path.round:
+        taken = next(turn_starts(arm, path, start, world2shoulder, settings, obstacles,
+                                 target))
+    start, wound_deg = (start, 0.0) if taken is None else taken
     n = len(path)
     h2g = arm.hand2grasp if start.hand2grasp is None else start.hand2grasp
     held = _hand_frame(start, arm)  # the hand frame at progress 0, shoulder frame
@@ -340,31 +346,31 @@ def _wound(arm: Arm, path: TaskPath, i: int, fresh: Solution, world2shoulder: np
     return _with_fingers(batch[fit[first]], arm, fresh)
 
 
-def _wound_start(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray,
-                 settings: Settings, obstacles, target: Target | None = None
-                 ) -> tuple[Solution, float]:
-    """How a person takes a round control to turn it ("end-state comfort": people take a
-    control awkwardly at first so as to finish comfortably, Rosenbaum et al. 1990).
+def turn_starts(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray,
+                settings: Settings, obstacles: Obstacles | None = None,
+                target: Target | None = None) -> Iterator[tuple[Solution, float]]:
+    """The ways a person may take a round control to turn it, the likeliest to serve first
+    ("end-state comfort": people take a control awkwardly at first so as to finish
+    comfortably, Rosenbaum et al. 1990), each as its start and how far its grasp is turned
+    from ``start``'s (deg). A judge follows them in turn and keeps the first whose motion is
+    fine (:func:`workbench.core.task_checks.judge_motion`); later ones are solved only then.
 
-    1. As the static posture ``start`` holds it, where the turn's end is then within the
-       joint ranges and clear of the product (and neither end near a limit, unless no wind
-       avoids that).
-    2. Else wound: taken further round against the turn by the least of
-       :data:`_WIND_BACK_DEG` that brings the end within the ranges, the nearest a limit
-       the least.
-    3. Else, with the ``target`` (the hand's freedom), the most natural other grasp whose
-       middle and end are within them (:func:`_grasp_for_turn`).
-    4. Else (a turn longer than the forearm's range) the furthest wind whose start is within
-       them, clear of their bands where one is: the turn goes as far as it can before a
-       re-grasp.
-
-    A start must be clear of the product (``obstacles``). Returns the start and how far its
-    grasp is turned from ``start``'s (deg)."""
+    The ways: as the static posture ``start`` holds it; wound, taken further round against
+    the turn by one of :data:`_WIND_BACK_DEG`; and, with the ``target`` (the hand's
+    freedom), another way of holding it (:func:`_grasp_for_turn`). A way serves where its
+    start and the turn's end are within the joint ranges, both clear of the product; those
+    whose start and end are clear of the limits' bands come first (the resting grasp, then
+    the least wind), then the other grasp, then those near a limit. A wound start is taken
+    with the elbow where the joints have the most room (:func:`_best_swivels`). Where none
+    serves (a turn longer than the forearm's range), the furthest wind whose start is within
+    the ranges, clear of their bands where one is: the turn goes as far as it can before a
+    re-grasp (last of all where some serve); else the static posture."""
     turn = abs(path.progress[-1] - path.progress[0])
     backs = [0.0, *sorted(math.radians(b) for b in _WIND_BACK_DEG
                           if math.radians(b) <= turn + 1e-9)]
     if len(backs) == 1:
-        return start, 0.0
+        yield start, 0.0
+        return
     k, last = len(backs), len(path) - 1
     ends = _wound_postures(arm, path, start, world2shoulder, backs, then=path.motions[-1])
     end_severity = joint_limit_severity(np.array([e.q for e in ends]), arm, settings)
@@ -373,38 +379,78 @@ def _wound_start(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.n
         return (ends[j].converged and end_severity[j] < 2
                 and _clear_at(obstacles, ends[j].q, last))
 
-    natural_fits = end_fits(0)
-    start_severity = [int(joint_limit_severity(start.q[None], arm, settings)[0])]
-    if natural_fits and max(start_severity[0], int(end_severity[0])) == 0:
-        return start, 0.0  # the usual case: no wound start is solved
-    starts = _wound_postures(arm, path, start, world2shoulder, backs[1:])
-    start_severity += joint_limit_severity(np.array([s.q for s in starts]), arm,
-                                           settings).tolist()
-    start_ok = [True] + [s.converged and start_severity[j + 1] < 2
-                         for j, s in enumerate(starts)]
-    end_ok = [natural_fits, *(end_fits(j) for j in range(1, k))]
-    # How near a limit each way of starting puts the start or the end (0 clear of the
-    # bands, 1 near a limit): the least wind that does best.
-    near = [max(start_severity[j], int(end_severity[j])) for j in range(k)]
+    start_severity = int(joint_limit_severity(start.q[None], arm, settings)[0])
+    usual = end_fits(0) and max(start_severity, int(end_severity[0])) == 0
+    if usual:
+        yield start, 0.0  # the usual case: no wound start is solved unless it is not fine
+    # Each wind's start as its target's natural posture has it, and with the elbow moved
+    # where the joints have more room: (how near a limit the start or the end comes, 0
+    # clear of the bands, 1 near one; the wind's index; the start; its severity).
+    natural = list(_wound_postures(arm, path, start, world2shoulder, backs[1:]))
+    severity = joint_limit_severity(np.array([s.q for s in natural]), arm, settings)
+    roomier, roomier_severity = _best_swivels(arm, natural, settings)
+    starts = [(0, start, start_severity)]
+    for j in range(1, k):
+        starts.append((j, natural[j - 1], int(severity[j - 1])))
+        if roomier[j - 1] is not natural[j - 1]:
+            starts.append((j, roomier[j - 1], roomier_severity[j - 1]))
+    moved = {id(sol) for sol in roomier} - {id(sol) for sol in natural}
+    ways = sorted(((max(sev, int(end_severity[j])), j, n, sol)
+                   for n, (j, sol, sev) in enumerate(starts)
+                   if end_fits(j) and (j == 0 or (sol.converged and sev < 2
+                                                  and _clear_at(obstacles, sol.q, 0)))),
+                  key=lambda w: w[:3])
 
-    def usable(j: int) -> bool:
-        return start_ok[j] and _clear_at(obstacles, starts[j - 1].q, 0)
+    def way(j: int, sol: Solution) -> tuple[Solution, float]:
+        return (start, 0.0) if j == 0 else (_with_fingers(sol, arm, start),
+                                            math.degrees(backs[j]))
 
-    fits = [j for j in range(1, k) if end_ok[j] and (not end_ok[0] or near[j] < near[0])]
-    chosen = next((j for j in sorted(fits, key=lambda j: (near[j], j)) if usable(j)), None)
-    if chosen is None and end_ok[0]:
-        return start, 0.0
-    if chosen is None and target is not None:
-        other = _grasp_for_turn(arm, path, start, target, world2shoulder, settings, obstacles)
-        if other is not None:
-            turned = rotation_angle(other.grasp[:3, :3][None], start.grasp[:3, :3][None])[0]
-            return other, float(np.degrees(turned))
-    if chosen is None:  # the furthest wind whose start is clear of the bands, else near one
-        chosen = next((j for j in sorted(range(1, k), key=lambda j: (start_severity[j], -j))
-                       if usable(j)), None)
-    if chosen is None:
-        return start, 0.0
-    return _with_fingers(starts[chosen - 1], arm, start), math.degrees(backs[chosen])
+    for near, j, _, sol in ways:
+        if near == 0 and not (j == 0 and usual):
+            yield way(j, sol)
+    other = None if target is None else _grasp_for_turn(arm, path, start, target,
+                                                        world2shoulder, settings, obstacles)
+    if other is not None:
+        turned = rotation_angle(other[0].grasp[:3, :3][None], start.grasp[:3, :3][None])[0]
+        other_way = (other[0], float(np.degrees(turned)))
+    if other is not None and other[1] == 0:
+        yield other_way
+    for near, j, _, sol in ways:
+        if near > 0:
+            yield way(j, sol)
+    if other is not None and other[1] > 0:
+        yield other_way
+    # Last (where none serves, a turn longer than the forearm's range, the only one): the
+    # furthest wind whose start is clear of the bands, else near one, the turn going as far
+    # as it can before a re-grasp; with no such start, the static posture.
+    # Of the natural starts first, then of those with the elbow moved.
+    furthest = [min(((sev, -j, sol) for j, sol, sev in starts if j > 0 and (
+        id(sol) in moved) == roomy and sev < 2 and sol.converged
+        and _clear_at(obstacles, sol.q, 0)), key=lambda w: w[:2], default=None)
+        for roomy in (False, True)]
+    for last in furthest:
+        if last is not None and not any(last[2] is w[3] for w in ways):
+            yield way(-last[1], last[2])
+    if furthest == [None, None] and not ways and other is None:
+        yield start, 0.0
+
+
+def _best_swivels(arm: Arm, sols, settings: Settings) -> tuple[list[Solution], list[int]]:
+    """Each of ``sols`` with its elbow moved along its swivel family (within
+    :data:`_SWIVEL_OFFSETS`) to the nearest posture with the fewest joints near a limit, as a
+    person takes a control to turn it with the elbow where the wrist and the forearm have
+    room (the steps of :func:`follow` move it so too); and each one's limit severity."""
+    natural = joint_limit_severity(np.array([s.q for s in sols]), arm, settings)
+    out, severity = [], []
+    for sol, worst in zip(sols, natural.tolist(), strict=True):
+        own = _hand_frame(sol, arm) @ arm.hand2grasp  # the family is the arm's own grasp's
+        q, ranked, _ = (_swivel_choices(arm, own, sol.swivel_deg, settings)
+                        if sol.converged and worst > 0 else ((), (), ()))
+        if len(q) and ranked[0] < worst:
+            sol, worst = solution_at(arm, sol, q[0], sol.hand2grasp), int(ranked[0])
+        out.append(sol)
+        severity.append(worst)
+    return out, severity
 
 
 def _clear_at(obstacles: Obstacles | None, q_deg: np.ndarray, i: int) -> bool:
@@ -418,12 +464,14 @@ _TURN_GRASPS = 120
 
 def _grasp_for_turn(arm: Arm, path: TaskPath, start: Solution, target: Target,
                     world2shoulder: np.ndarray, settings: Settings, obstacles
-                    ) -> Solution | None:
-    """The most natural grasp of the control over the hand's whole freedom (every side,
-    tilt, roll and curl: ``candidate_postures``) from which the turn's middle and end are
-    within the joint ranges, the start clear of the product; None if none of the
-    :data:`_TURN_GRASPS` most natural is. For a round control no wind of the static grasp
-    serves: another way of holding it (the fingers pointing otherwise) may."""
+                    ) -> tuple[Solution, int] | None:
+    """Another way of holding a round control to turn it, for where no wind of the static
+    grasp serves well: of the :data:`_TURN_GRASPS` most natural grasps over the hand's whole
+    freedom (every side, tilt, roll and curl: ``candidate_postures``), those from which the
+    turn's middle and end are within the joint ranges and the start clear of the product,
+    the one clearest of the limits' bands, then the most natural; its start taken with the
+    elbow where the joints have the most room (:func:`_best_swivels`). Returns it and how
+    near a limit its start, middle or end comes (the severity), or None if none serves."""
     cand = candidate_postures(arm, target, start, max_swivel_deg=30.0, step_deg=15.0)
     if len(cand) == 0:
         return None
@@ -435,16 +483,24 @@ def _grasp_for_turn(arm: Arm, path: TaskPath, start: Solution, target: Target,
     held = grasp @ np.linalg.inv(h2g)  # as _hand_frame has a solution's
     grasps = _grasps(held[:, None], steps[None], world2shoulder, arm.hand2grasp)
     later = solve_many(arm, grasps.reshape(-1, 4, 4), adjust=False)
-    severity = joint_limit_severity(later.q, arm, settings)
-    fine = (later.converged & (severity < 2)).reshape(-1, 2).all(axis=1)
-    fine &= joint_limit_severity(cand.q_deg[ks], arm, settings) < 2
+    later_worst = np.where(later.converged, joint_limit_severity(later.q, arm, settings),
+                           2).reshape(-1, 2).max(axis=1)
+    worst = np.maximum(later_worst, joint_limit_severity(cand.q_deg[ks], arm, settings))
+    fine = worst < 2
     for j in np.flatnonzero(fine):  # the end clear of the product too
         fine[j] = _clear_at(obstacles, later[2 * j + 1].q, len(path) - 1)
     fit = np.flatnonzero(fine)
-    if len(fit) == 0:
+    fit = fit[np.argsort(worst[fit], kind="stable")]  # clear of the bands first
+    pick = None if len(fit) == 0 else (
+        0 if obstacles is None else obstacles.first_clear(cand.q_deg[ks[fit]], 0))
+    if pick is None:
         return None
-    pick = 0 if obstacles is None else obstacles.first_clear(cand.q_deg[ks[fit]], 0)
-    return None if pick is None else cand.solution(ks[fit[pick]], start)
+    j = fit[pick]
+    taken = cand.solution(ks[j], start)
+    (roomier,), (start_worst,) = _best_swivels(arm, [taken], settings)
+    if roomier is not taken and not _clear_at(obstacles, roomier.q, 0):
+        roomier, start_worst = taken, int(worst[j])
+    return roomier, max(start_worst, int(later_worst[j]))
 
 
 def _badness(severity: int, collides: bool) -> tuple:
@@ -453,23 +509,33 @@ def _badness(severity: int, collides: bool) -> tuple:
     return (severity == 2 or collides, severity, collides)
 
 
+def _swivel_choices(arm: Arm, grasp: np.ndarray, swivel_deg: float, settings: Settings,
+                    previous: np.ndarray | None = None):
+    """The postures holding ``grasp`` on its swivel family within :data:`_SWIVEL_OFFSETS` of
+    ``swivel_deg``, inside the ranges (and continuous with ``previous``, if given), ordered as
+    a person moves the elbow: no joint near a limit first, then the nearest swivel.
+    Returns ``(q_deg (k, 7), severity (k,), swivel_deg (k,))``; k is 0 where none holds it."""
+    swivels = swivel_deg + _SWIVEL_OFFSETS
+    q, inside = swivel_postures(arm, grasp, swivels)
+    ok = inside & _reaches(arm, q, grasp)
+    if previous is not None:
+        ok &= _jump_deg(q, previous) <= JUMP_DEG
+    ok = np.flatnonzero(ok)
+    severity = joint_limit_severity(q[ok], arm, settings)
+    order = np.lexsort((ok, severity))
+    return q[ok[order]], severity[order], swivels[ok[order]]
+
+
 def _continuous_step(arm: Arm, grasp: np.ndarray, previous: np.ndarray, swivel_deg: float,
                      settings: Settings, obstacles: Obstacles | None, i: int,
                      checks: int = _CLEAR_CHECKS):
     """The posture of the next step (see :func:`follow`): ``(q_deg, limit severity, swivel,
     collides)``, or None if no posture continuous with ``previous`` holds ``grasp``."""
-    swivels = swivel_deg + _SWIVEL_OFFSETS
-    q, inside = swivel_postures(arm, grasp, swivels)
-    ok = np.flatnonzero(inside & _reaches(arm, q, grasp) & (_jump_deg(q, previous) <= JUMP_DEG))
-    if len(ok) == 0:
+    q, severity, swivels = _swivel_choices(arm, grasp, swivel_deg, settings, previous)
+    if len(q) == 0:
         return None
-    severity = joint_limit_severity(q[ok], arm, settings)
-    order = ok[np.lexsort((ok, severity))]  # no joint at a limit first, then the nearest
-    severity = dict(zip(ok.tolist(), severity.tolist(), strict=True))
     if obstacles is not None:
-        first = obstacles.first_clear(q[order[:checks]], i)
+        first = obstacles.first_clear(q[:checks], i)
         if first is not None:
-            k = order[first]
-            return q[k], severity[k], float(swivels[k]), False
-    k = order[0]
-    return q[k], severity[k], float(swivels[k]), obstacles is not None
+            return q[first], int(severity[first]), float(swivels[first]), False
+    return q[0], int(severity[0]), float(swivels[0]), obstacles is not None

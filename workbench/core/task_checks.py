@@ -24,7 +24,7 @@ from workbench.core.checks import (
     rula_score,
 )
 from workbench.core.kinematics import forward_many
-from workbench.core.motion import Motion, follow, moved_target
+from workbench.core.motion import Motion, follow, moved_target, turn_starts
 from workbench.core.posture import Solution, Target, solve_many
 from workbench.core.task_path import TaskPath, task_path
 from workbench.core.transforms import MIRROR_X
@@ -73,11 +73,25 @@ def judge_motion(point, manikin, side, arm: Arm, sol: Solution, target: Target, 
     def _fresh_grasp(i: int) -> Solution | None:
         moved = moved_target(target, w2s @ path.motions[i] @ s2w)
         return take_afresh(moved, None if moving is None else lambda q: moving.clear(q, i))
-    motion = follow(arm, path, sol, w2s, settings,
-                    regrasp=regrasp if path.kind == "turn" else None, obstacles=moving,
-                    target=target)
-    return (motion.with_world(arm, s2w),
-            _motion_finding(manikin, side, arm, motion, moving, settings, names))
+    def judged(way=None) -> tuple[Motion, Finding, tuple[int, int]]:
+        motion = follow(arm, path, sol, w2s, settings,
+                        regrasp=regrasp if path.kind == "turn" else None, obstacles=moving,
+                        target=target, taken=way)
+        return (motion, *_motion_finding(manikin, side, arm, motion, moving, settings, names))
+
+    if path.kind == "turn" and path.round:
+        # A person takes a knob so that the turn goes well: of the ways of taking it, the
+        # first whose motion is fine, else the one judged least bad (the likeliest first).
+        best = None
+        for way in turn_starts(arm, path, sol, w2s, settings, moving, target):
+            now = judged(way)
+            if best is None or now[2] < best[2]:
+                best = now
+            if now[1].severity == "ok":
+                break
+    else:
+        best = judged()
+    return best[0].with_world(arm, s2w), best[1]
 
 
 class _MovingControl:
@@ -144,10 +158,11 @@ def _first(mask: np.ndarray) -> int | None:
 
 
 def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingControl | None,
-                    settings: Settings, names=None) -> Finding:
+                    settings: Settings, names=None) -> tuple[Finding, tuple[int, int]]:
     """Reach, joint limits, RULA and collisions at every step; the finding names the worst
     and the step where it first happens ("the wrist at its flexion limit 210 deg into the
-    turn"), and the re-grasps the motion needed."""
+    turn"), and the re-grasps the motion needed. With it, how bad the motion is: its numbers
+    of problems and of warnings."""
     path: TaskPath = motion.path
     frames = forward_many(arm, np.radians(motion.q_deg))
     mirror = MIRROR_X if side == "left" else np.eye(3)
@@ -222,6 +237,7 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
         items.sort()
         figures["worst_at"] = round(path.shown(items[0][0]), 1)
         return Finding("task", severity, f"{path.travel}: "
-                       + "; ".join(text for _, text in items) + wound, figures)
+                       + "; ".join(text for _, text in items) + wound,
+                       figures), (len(problems), len(warnings))
     return Finding("task", "ok", f"{path.travel}: within reach and the joint ranges "
-                                 f"throughout{wound}", figures)
+                                 f"throughout{wound}", figures), (0, 0)
