@@ -33,9 +33,14 @@ from typing import Protocol
 
 import numpy as np
 
-from workbench.core._posture_frames import arm_frames
-from workbench.core.arm import Arm
-from workbench.core.checks import Settings, joint_limit_bands, joint_limit_severity
+from workbench.core.arm import HUMERUS_BACK_LIMIT, HUMERUS_BACK_TILT, Arm
+from workbench.core.checks import (
+    BACK_AT_LIMIT,
+    BACK_NEAR_LIMIT,
+    Settings,
+    joint_limit_bands,
+    joint_limit_severity,
+)
 from workbench.core.kinematics import forward_many
 from workbench.core.posture import (
     Solution,
@@ -43,8 +48,8 @@ from workbench.core.posture import (
     candidate_postures,
     solution_at,
     solve_many,
-    swivel_postures,
 )
+from workbench.core.swivel_steps import NOT_A_CANDIDATE, swivel_steps
 from workbench.core.task_path import TaskPath
 from workbench.core.transforms import rotation_angle
 
@@ -140,23 +145,11 @@ def _hand_frame(sol: Solution, arm: Arm) -> np.ndarray:
     return sol.grasp @ np.linalg.inv(h2g)
 
 
-def _jump_deg(q: np.ndarray, previous: np.ndarray) -> np.ndarray:
-    return np.max(np.abs((q - previous + 180.0) % 360.0 - 180.0), axis=-1)
-
-
 def _grasps(held: np.ndarray, motions: np.ndarray, world2shoulder: np.ndarray,
             h2g: np.ndarray) -> np.ndarray:
     """Grasp frames (shoulder frame) of a hand frame ``held`` (at progress 0, shoulder frame)
     carried by ``motions`` (product frame): w2s M_i s2w H h2g."""
     return world2shoulder @ motions @ np.linalg.inv(world2shoulder) @ held @ h2g
-
-
-def _reaches(arm: Arm, q_deg: np.ndarray, grasp: np.ndarray) -> np.ndarray:
-    frames = arm_frames(arm, np.radians(q_deg), hand=False)[2]
-    dp = np.linalg.norm(frames[:, :3, 3] - grasp[:3, 3], axis=-1)
-    cos = (np.einsum("kij,ij->k", frames[:, :3, :3], grasp[:3, :3]) - 1.0) / 2.0
-    turned = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-    return (dp <= _REACH_TOL_M) & (turned <= _REACH_TOL_DEG)
 
 
 def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray,
@@ -512,18 +505,25 @@ def _badness(severity: int, collides: bool) -> tuple:
 def _swivel_choices(arm: Arm, grasp: np.ndarray, swivel_deg: float, settings: Settings,
                     previous: np.ndarray | None = None):
     """The postures holding ``grasp`` on its swivel family within :data:`_SWIVEL_OFFSETS` of
-    ``swivel_deg``, inside the ranges (and continuous with ``previous``, if given), ordered as
-    a person moves the elbow: no joint near a limit first, then the nearest swivel.
-    Returns ``(q_deg (k, 7), severity (k,), swivel_deg (k,))``; k is 0 where none holds it."""
+    ``swivel_deg``, inside the ranges and holding it (within :data:`_REACH_TOL_M` and
+    :data:`_REACH_TOL_DEG`; and no joint more than :data:`JUMP_DEG` from ``previous``, if
+    given), ordered as a person moves the elbow: no joint near a limit first, then the
+    nearest swivel. Returns ``(q_deg (k, 7), severity (k,), swivel_deg (k,))``; k is 0 where
+    none holds it. One compiled call (``swivel_steps``)."""
     swivels = swivel_deg + _SWIVEL_OFFSETS
-    q, inside = swivel_postures(arm, grasp, swivels)
-    ok = inside & _reaches(arm, q, grasp)
-    if previous is not None:
-        ok &= _jump_deg(q, previous) <= JUMP_DEG
-    ok = np.flatnonzero(ok)
-    severity = joint_limit_severity(q[ok], arm, settings)
-    order = np.lexsort((ok, severity))
-    return q[ok[order]], severity[order], swivels[ok[order]]
+    q, severity = swivel_steps(arm, grasp, swivels, previous, JUMP_DEG, _REACH_TOL_M,
+                               _REACH_TOL_DEG, _bands(settings))
+    ok = np.flatnonzero(severity != NOT_A_CANDIDATE)
+    order = ok[np.argsort(severity[ok], kind="stable")]
+    return q[order], severity[order], swivels[order]
+
+
+def _bands(settings: Settings) -> np.ndarray:
+    """The limit severity's figures as ``swivel_steps`` takes them: the near and at
+    fractions of a joint's range (``settings``), the upper arm's limit behind the body
+    (``arm.humerus_back_margin``'s tilt and limit) and its margins at and near it."""
+    return np.array([settings.near_limit_fraction, settings.at_limit_fraction,
+                     HUMERUS_BACK_TILT, HUMERUS_BACK_LIMIT, BACK_AT_LIMIT, BACK_NEAR_LIMIT])
 
 
 def _continuous_step(arm: Arm, grasp: np.ndarray, previous: np.ndarray, swivel_deg: float,

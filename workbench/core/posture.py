@@ -56,6 +56,7 @@ from workbench.core.solutions import (
     SolutionBatch,
     StagePosture,
 )
+from workbench.core.swivel_steps import swivel_steps
 from workbench.core.targets import (
     _AXIS,
     _GRASP,
@@ -444,4 +445,6 @@ def warm_up() -> None:
     for target in (Target(p, rotation=np.eye(3)), Target(p, axis=[0, 0, 1.0]),
                    Target(p, perpendicular_to=[0, 1.0, 0]), Target(p)):
         solve(arm, target)
-    swivel_postures(arm, solve(arm, Target(p)).grasp, [0.0, 30.0])
+    grasp = solve(arm, Target(p)).grasp
+    swivel_postures(arm, grasp, [0.0, 30.0])
+    swivel_steps(arm, grasp, np.array([0.0, 30.0]), None, 25.0, 1e-3, 0.5, np.zeros(6))
