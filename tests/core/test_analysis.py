@@ -261,32 +261,40 @@ SAMPLES = Path(__file__).resolve().parents[2] / "layouts"
 def _every_candidate(call):
     """The slow path: every candidate of the grid checked against the product, no budget.
     Returns (cost, clear, at a limit) arrays."""
-    point, manikin, side, arm, sol, target, world, volumes, settings = call
+    arm, sol, target, settings = call[3], call[4], call[5], call[8]
     cand = candidate_postures(arm, target, sol,
                               max_swivel_deg=settings.collision_search_max_deg,
                               step_deg=settings.collision_search_step_deg)
-    s2w = manikin.shoulder2world(side)
-    clear = np.zeros(len(cand), dtype=bool)
-    at_limit = np.zeros(len(cand), dtype=bool)
-    for k in range(len(cand)):
-        f = forward(arm, np.radians(cand.q_deg[k]))
-        elbow = s2w[:3, :3] @ f.elbow + s2w[:3, 3]
-        wrist = s2w[:3, :3] @ f.wrist + s2w[:3, 3]
-        hand_rot = s2w[:3, :3] @ f.hand[:3, :3]
-        clear[k] = not world.arm_clearance(s2w[:3, 3], elbow, wrist, hand_rot, volumes,
-                                           point.held_parts(side)).collides
-        at_limit[k] = any(x.severity == "problem"
-                          for x in joint_limit_findings(cand.q_deg[k], arm, settings))
+    clear = np.array([_is_clear(call, q) for q in cand.q_deg], dtype=bool)
+    at_limit = np.array([_at_limit(call, q) for q in cand.q_deg], dtype=bool)
     return cand, clear, at_limit
+
+
+def _is_clear(call, q_deg) -> bool:
+    """One posture (deg) checked against the product on its own."""
+    point, manikin, side, arm, _, _, world, volumes, _ = call
+    s2w = manikin.shoulder2world(side)
+    f = forward(arm, np.radians(q_deg))
+    elbow = s2w[:3, :3] @ f.elbow + s2w[:3, 3]
+    wrist = s2w[:3, :3] @ f.wrist + s2w[:3, 3]
+    hand_rot = s2w[:3, :3] @ f.hand[:3, :3]
+    return not world.arm_clearance(s2w[:3, 3], elbow, wrist, hand_rot, volumes,
+                                   point.held_parts(side)).collides
+
+
+def _at_limit(call, q_deg) -> bool:
+    arm, settings = call[3], call[8]
+    return any(x.severity == "problem" for x in joint_limit_findings(q_deg, arm, settings))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sample", ["seated_console.json", "operation_panel.json"])
 def test_where_a_clear_posture_exists_the_analysis_reports_one(sample, monkeypatch):
     """Every colliding natural posture of the samples: where any candidate of the grid is
-    clear, the analysis found one, no more than the preference margin less natural than the
-    most natural clear one, and with no joint at its limit where a clear candidate within
-    that margin has none."""
+    clear, the analysis found a clear posture (checked here on its own: the search refines
+    its pick between the grid's points), no more than the preference margin less natural
+    than the grid's most natural clear one, and with no joint at its limit where a clear
+    candidate within that margin has none."""
     layout = load_layout(SAMPLES / sample)
     calls = []
     real = cell_module._resolve
@@ -307,16 +315,15 @@ def test_where_a_clear_posture_exists_the_analysis_reports_one(sample, monkeypat
             assert not found.found, label
             continue
         assert found.found, label
-        k = int(np.argmin(np.max(np.abs(cand.q_deg - found.q_deg), axis=1)))
-        assert clear[k], label
+        assert _is_clear(args, found.q_deg), label
         if found.exhausted:  # the budget ran out: a clear one, not necessarily the best
-            assert found.checked == cell_module._MAX_CHECKS, label
+            assert found.checked >= cell_module._MAX_CHECKS, label
             continue
         exhaustive += 1
         cheapest = cand.cost[clear].min()
-        assert cand.cost[k] <= cheapest + cell_module._ROOMIER_COST + 1e-9, label
+        assert found.choice.cost <= cheapest + cell_module._ROOMIER_COST + 1e-9, label
         if (clear & ~at_limit & (cand.cost <= cheapest + cell_module._ROOMIER_COST)).any():
-            assert not at_limit[k], label
+            assert not _at_limit(args, found.q_deg), label
     assert exhaustive >= len(calls) // 2  # most searches end on their own
 
 

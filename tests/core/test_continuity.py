@@ -112,3 +112,54 @@ def test_a_knobs_verdict_does_not_flicker_as_it_moves_across():
     q = np.array([next(c for c in result.cells if c.point == p.id).hands[0].solution.q
                   for p in points])
     assert np.abs(np.diff(q, axis=0)).max() < 10.0
+
+
+def _knob_on_a_panel(x: float, z: float):
+    """Third-party CAD: the Heathkit knob (28.7 x 14.2 mm) on a panel 450 mm ahead, its
+    centre at (x, z); the parts and the pinched point, as test_motion's rig has them."""
+    import math
+    from pathlib import Path
+
+    import trimesh
+
+    from workbench.core.scene import InteractionPoint
+
+    mesh = Path(__file__).resolve().parents[1] / "data" / "meshes" / \
+        "heathkit_knob_medium_concentric.stl"
+    knob = trimesh.load(mesh, force="mesh")
+    knob.apply_scale(1e-3)  # millimetres; its axis is +z, its base at z = 0
+    knob.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, [1, 0, 0]))
+    knob.apply_translation((x, 0.45, z))  # the base on the panel, the face at -y
+    panel = trimesh.creation.box((0.6, 0.03, 0.6))
+    panel.apply_translation((0.10, 0.465, 1.20))
+    point = InteractionPoint("knob", "Knob", Cylinder(
+        centre=(x, 0.4429, z), axis=(0, -1, 0), radius=0.01435, length=0.0142),
+        "pad_to_pad", "right", part="knob")
+    return {"knob": (knob.vertices, knob.faces), "panel": (panel.vertices, panel.faces)}, point
+
+
+@pytest.mark.parametrize("height_m", [1.1, 1.2])
+def test_a_knob_on_a_panel_keeps_its_grasp_as_it_moves_along_the_panel(height_m):
+    """Where the natural posture would put the hand into the panel, the posture shown is the
+    most natural one clear of it; moved 4 mm along the panel, the knob moves that posture by
+    a few degrees, as a person's hand follows it, not 30 deg round the knob at once (the
+    collision-free search's grid is 30 deg apart round a knob: a pick between its points,
+    before). The 95M at 1.1 and 1.2 m, 450 mm ahead, x from 60 to 140 mm: no joint changes
+    by more than 20 deg between neighbours, and the verdict is ok throughout (a knob at
+    chest height well within reach, the hand clear of the panel)."""
+    from workbench.core.analysis import analyze
+    from workbench.core.scene import Layout, MeshRef, Part, default_manikins
+
+    postures, verdicts = [], []
+    for x in np.arange(0.060, 0.1401, 0.004):
+        parts, point = _knob_on_a_panel(float(x), height_m)
+        layout = Layout(name="knob on a panel", points=[point],
+                        parts=[Part(p, p.title(), MeshRef("product.glb")) for p in parts],
+                        manikins=[m for m in default_manikins() if m.id == "95M"])
+        (cell,) = analyze(layout, parts).cells
+        postures.append(cell.hands[0].solution.q)
+        verdicts.append((round(float(x) * 1000), cell.status, cell.reason))
+    q = np.array(postures)
+    jumps = np.max(np.abs((np.diff(q, axis=0) + 180.0) % 360.0 - 180.0), axis=1)
+    assert jumps.max() <= 20.0, np.round(jumps, 1)
+    assert all(status == "ok" for _, status, _ in verdicts), verdicts

@@ -69,6 +69,8 @@ class Candidates:
     pivot: np.ndarray = None  # the knuckle the curl turns about (hand frame)
     theta: np.ndarray = None  # (m, 6): each candidate's freedom parameters (engine frame)
     flip: np.ndarray = None  # (m,): each candidate's flip code
+    delta: np.ndarray = None  # (m,): each one's swivel offset from its frame's estimate (rad)
+    grid: _Grid = None  # what a posture between the grid's points is solved from
 
     def hand2grasp(self, k: int) -> np.ndarray:
         """Candidate k's hand-to-grasp transform (its fingers as it has them)."""
@@ -97,6 +99,66 @@ class Candidates:
         """Candidate k as the solution of ``base``'s target (:func:`solution_at`): its
         posture, its fingers, and what it chose of the hand's freedom."""
         return solution_at(self.arm, base, self.q_deg[k], self.hand2grasp(k), self.choice(k))
+
+    def posture_at(self, theta, flip: int, delta: float) -> tuple[np.ndarray, float, bool]:
+        """The posture (deg) of the same target at the freedom parameters ``theta`` (the
+        engine's frame), the way round ``flip`` and the swivel offset ``delta`` (rad) from
+        its frame's estimate, between the grid's points; its naturalness cost, and whether it
+        is inside the joint limits."""
+        q, cost = np.empty((1, 1, 7)), np.empty((1, 1))
+        inside = np.zeros((1, 1), dtype=bool)
+        _freedom.candidates_batch(self.arm.kernel, self.grid.target, self.grid.theta_ref,
+                                  np.ascontiguousarray(theta, dtype=float)[None],
+                                  np.array([flip], dtype=np.int64), np.array([delta]), q,
+                                  cost, inside)
+        return np.degrees(q[0, 0]), float(cost[0, 0]), bool(inside[0, 0])
+
+    def with_posture(self, theta, flip: int, delta: float, q_deg, cost: float) -> Candidates:
+        """These candidates and one more at the end (a posture of :meth:`posture_at`), a
+        grasp frame of its own."""
+        row = _assemble(self.arm, self.grid, np.asarray(theta, dtype=float)[None],
+                        np.array([flip], dtype=np.int64), np.array([delta]),
+                        np.radians(np.asarray(q_deg, dtype=float))[None], np.array([cost]),
+                        np.array([int(self.frame.max()) + 1 if len(self) else 0]))
+        return dataclasses.replace(self, **{
+            f.name: np.concatenate([getattr(self, f.name), getattr(row, f.name)])
+            for f in dataclasses.fields(self) if isinstance(getattr(self, f.name), np.ndarray)
+            and f.name != "pivot"})
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """What :func:`candidate_postures` solved its grid from: the target as one row of the
+    compiled search's (``target``), the chosen posture's freedom parameters (``theta_ref``,
+    the cost's reference), grasp rotation, way round and swivel (deg), the slots' kinds and
+    ranges (``slots``, (N_PARAMS, 3)) and the index knuckle the fingers curl about."""
+
+    target: _freedom.FreedomTargets
+    theta_ref: np.ndarray
+    chosen_rot: np.ndarray
+    chosen_flip: int
+    chosen_swivel_deg: float
+    slots: np.ndarray
+    pivot: np.ndarray
+
+
+def _assemble(arm: Arm, grid: _Grid, thetas, flips, deltas, q_rad, cost, frame) -> Candidates:
+    """Candidates from their freedom parameters, ways round, swivel offsets, postures
+    (rad, right-arm frame) and costs: what each changes from the chosen posture."""
+    k = len(thetas)
+    rot, gpos = np.empty((k, 3, 3)), np.empty((k, 3))
+    per_frame = _freedom.FreedomTargets(*(np.repeat(f, k, axis=0) for f in grid.target))
+    _freedom.grasp_frames_batch(per_frame, flips, np.ascontiguousarray(thetas), rot, gpos)
+    turn = np.degrees(rotation_angle(rot, grid.chosen_rot[None]))
+    elbows, wrists, _ = _forward_points(arm, q_rad)
+    sw = _swivel_deg(elbows, wrists)
+    return Candidates(
+        q_deg=np.degrees(q_rad), cost=cost,
+        swivel_change_deg=(sw - grid.chosen_swivel_deg + 180.0) % 360.0 - 180.0,
+        turn_deg=turn,
+        slide_mm=(thetas[:, _freedom.SLIDE] - grid.theta_ref[_freedom.SLIDE]) * 1000,
+        flipped=flips != grid.chosen_flip, flex=thetas[:, _freedom.FLEX], arm=arm,
+        pivot=grid.pivot, frame=frame, theta=thetas, flip=flips, delta=deltas, grid=grid)
 
 
 def _slot_grid(kind: int, lo: float, hi: float, chosen: float, periodic_steps: int,
@@ -166,20 +228,11 @@ def candidate_postures(arm: Arm, target: Target, solution: Solution,
     ki, di = np.nonzero(inside)
     order = np.argsort(cost[ki, di], kind="stable")
     ki, di = ki[order], di[order]
-    q_sel = q[ki, di]
-    rot = np.empty((k, 3, 3))
-    gpos = np.empty((k, 3))
-    _freedom.grasp_frames_batch(per_frame, flip_of, thetas, rot, gpos)
-    turn = np.degrees(rotation_angle(rot[ki], chosen_rot[None]))
-    elbows, wrists, _ = _forward_points(arm, q_sel)
-    sw = _swivel_deg(elbows, wrists)
-    chosen_sw = solution.swivel_deg
-    return Candidates(
-        q_deg=np.degrees(q_sel), cost=cost[ki, di],
-        swivel_change_deg=(sw - chosen_sw + 180.0) % 360.0 - 180.0,
-        turn_deg=turn, slide_mm=(thetas[ki, _freedom.SLIDE] - chosen[_freedom.SLIDE]) * 1000,
-        flipped=flip_of[ki] != chosen_flip, flex=thetas[ki, _freedom.FLEX], arm=arm,
-        pivot=t.flex_pivot[0].copy(), frame=ki, theta=thetas[ki], flip=flip_of[ki])
+    grid = _Grid(t.freedom_targets(np.zeros(1, dtype=int)),
+                 np.ascontiguousarray(chosen, dtype=float), chosen_rot, chosen_flip,
+                 float(solution.swivel_deg), slots.copy(), t.flex_pivot[0].copy())
+    return _assemble(arm, grid, thetas[ki], flip_of[ki], deltas[di], q[ki, di],
+                     cost[ki, di], ki)
 
 
 def _on_side(arm: Arm, grasp: np.ndarray) -> np.ndarray:
