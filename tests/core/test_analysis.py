@@ -10,6 +10,7 @@ import pytest
 import trimesh
 
 from workbench.core import cell as cell_module
+from workbench.core import clear_search
 from workbench.core.analysis import analyze
 from workbench.core.checks import joint_limit_findings
 from workbench.core.kinematics import forward
@@ -317,12 +318,12 @@ def test_where_a_clear_posture_exists_the_analysis_reports_one(sample, monkeypat
         assert found.found, label
         assert _is_clear(args, found.q_deg), label
         if found.exhausted:  # the budget ran out: a clear one, not necessarily the best
-            assert found.checked >= cell_module._MAX_CHECKS, label
+            assert found.checked >= clear_search.MAX_CHECKS, label
             continue
         exhaustive += 1
         cheapest = cand.cost[clear].min()
-        assert found.choice.cost <= cheapest + cell_module._ROOMIER_COST + 1e-9, label
-        if (clear & ~at_limit & (cand.cost <= cheapest + cell_module._ROOMIER_COST)).any():
+        assert found.choice.cost <= cheapest + clear_search.ROOMIER_COST + 1e-9, label
+        if (clear & ~at_limit & (cand.cost <= cheapest + clear_search.ROOMIER_COST)).any():
             assert not _at_limit(args, found.q_deg), label
     assert exhaustive >= len(calls) // 2  # most searches end on their own
 

@@ -353,8 +353,9 @@ def turn_starts(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.nd
     freedom), another way of holding it (:func:`_grasp_for_turn`). A way serves where its
     start and the turn's end are within the joint ranges, both clear of the product; those
     whose start and end are clear of the limits' bands come first (the resting grasp, then
-    the least wind), then the other grasp, then those near a limit. A wound start is taken
-    with the elbow where the joints have the most room (:func:`_best_swivels`). Where none
+    the least wind), then the other grasp, then those near a limit. Each wound start is
+    tried as the engine's natural posture has it and with the elbow moved where the joints
+    have more room (:func:`_best_swivels`), the natural first. Where none
     serves (a turn longer than the forearm's range), the furthest wind whose start is within
     the ranges, clear of their bands where one is: the turn goes as far as it can before a
     re-grasp (last of all where some serve); else the static posture."""
@@ -377,30 +378,33 @@ def turn_starts(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.nd
     if usual:
         yield start, 0.0  # the usual case: no wound start is solved unless it is not fine
     # Each wind's start as its target's natural posture has it, and with the elbow moved
-    # where the joints have more room: (how near a limit the start or the end comes, 0
-    # clear of the bands, 1 near one; the wind's index; the start; its severity).
+    # where the joints have more room: (the wind's index, the start, its limit severity,
+    # whether the elbow was moved).
     natural = list(_wound_postures(arm, path, start, world2shoulder, backs[1:]))
     severity = joint_limit_severity(np.array([s.q for s in natural]), arm, settings)
     roomier, roomier_severity = _best_swivels(arm, natural, settings)
-    starts = [(0, start, start_severity)]
+    starts = [(0, start, start_severity, False)]
     for j in range(1, k):
-        starts.append((j, natural[j - 1], int(severity[j - 1])))
+        starts.append((j, natural[j - 1], int(severity[j - 1]), False))
         if roomier[j - 1] is not natural[j - 1]:
-            starts.append((j, roomier[j - 1], roomier_severity[j - 1]))
-    moved = {id(sol) for sol in roomier} - {id(sol) for sol in natural}
-    ways = sorted(((max(sev, int(end_severity[j])), j, n, sol)
-                   for n, (j, sol, sev) in enumerate(starts)
-                   if end_fits(j) and (j == 0 or (sol.converged and sev < 2
-                                                  and _clear_at(obstacles, sol.q, 0)))),
-                  key=lambda w: w[:3])
+            starts.append((j, roomier[j - 1], roomier_severity[j - 1], True))
 
-    def way(j: int, sol: Solution) -> tuple[Solution, float]:
+    def usable(j: int, sol: Solution, sev: int) -> bool:
+        return j == 0 or (sol.converged and sev < 2 and _clear_at(obstacles, sol.q, 0))
+
+    def way(n: int) -> tuple[Solution, float]:
+        j, sol = starts[n][:2]
         return (start, 0.0) if j == 0 else (_with_fingers(sol, arm, start),
                                             math.degrees(backs[j]))
 
-    for near, j, _, sol in ways:
+    # The ways that serve: (how near a limit the start or the end comes, 0 clear of the
+    # bands, 1 near one; the wind; the start's index), the likeliest first.
+    ways = sorted((max(sev, int(end_severity[j])), j, n)
+                  for n, (j, sol, sev, _) in enumerate(starts)
+                  if end_fits(j) and usable(j, sol, sev))
+    for near, j, n in ways:
         if near == 0 and not (j == 0 and usual):
-            yield way(j, sol)
+            yield way(n)
     other = None if target is None else _grasp_for_turn(arm, path, start, target,
                                                         world2shoulder, settings, obstacles)
     if other is not None:
@@ -408,23 +412,22 @@ def turn_starts(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.nd
         other_way = (other[0], float(np.degrees(turned)))
     if other is not None and other[1] == 0:
         yield other_way
-    for near, j, _, sol in ways:
+    for near, _, n in ways:
         if near > 0:
-            yield way(j, sol)
+            yield way(n)
     if other is not None and other[1] > 0:
         yield other_way
-    # Last (where none serves, a turn longer than the forearm's range, the only one): the
-    # furthest wind whose start is clear of the bands, else near one, the turn going as far
-    # as it can before a re-grasp; with no such start, the static posture.
-    # Of the natural starts first, then of those with the elbow moved.
-    furthest = [min(((sev, -j, sol) for j, sol, sev in starts if j > 0 and (
-        id(sol) in moved) == roomy and sev < 2 and sol.converged
-        and _clear_at(obstacles, sol.q, 0)), key=lambda w: w[:2], default=None)
-        for roomy in (False, True)]
-    for last in furthest:
-        if last is not None and not any(last[2] is w[3] for w in ways):
-            yield way(-last[1], last[2])
-    if furthest == [None, None] and not ways and other is None:
+    # Last (where none serves, a turn longer than the forearm's range, the only ones): the
+    # furthest wind whose start is clear of the bands, else near one, so that the turn goes
+    # as far as it can before a re-grasp; of the natural starts, then of the moved ones.
+    served = {n for *_, n in ways}
+    furthest = [min(((sev, -j, n) for n, (j, sol, sev, moved) in enumerate(starts)
+                     if j > 0 and moved == roomy and usable(j, sol, sev)), default=None)
+                for roomy in (False, True)]
+    for pick in furthest:
+        if pick is not None and pick[2] not in served:
+            yield way(pick[2])
+    if not served and other is None and furthest == [None, None]:
         yield start, 0.0
 
 
