@@ -15,9 +15,10 @@ the forearm flipped) takes instead the posture on the step's swivel family neare
 one. Where the next step would put a joint at its limit, a person turning a knob lets go and
 takes it again, and so does the motion (``regrasp``): the most natural grasp of the control
 as it is turned then, from which the turn goes on. A push or a pull cannot be re-grasped.
-A turn also starts as a person takes a knob to turn it: where the resting grasp could not
-finish it within the joint ranges, the hand takes the knob wound up against the turn
-(:func:`turn_starts`).
+A turn also starts as a person takes a knob to turn it: where the resting grasp would not
+turn it clear of the joint limits, the hand takes the knob wound up against the turn, or
+otherwise, whichever way its whole turn goes best (:func:`turn_starts`, judged by
+``task_checks.judge_motion``).
 
 Product frame, metres and radians inside; the hand's own grasp (fingers as the static
 posture chose them) is kept along the whole motion.
