@@ -66,11 +66,15 @@ class Candidates:
     flex: np.ndarray  # (m,): each candidate's finger curl (rad)
     frame: np.ndarray  # (m,): which grasp frame of the grid (same frame, same hand)
     arm: Arm = None
-    pivot: np.ndarray = None  # the knuckle the curl turns about (hand frame)
     theta: np.ndarray = None  # (m, 6): each candidate's freedom parameters (engine frame)
     flip: np.ndarray = None  # (m,): each candidate's flip code
     delta: np.ndarray = None  # (m,): each one's swivel offset from its frame's estimate (rad)
     grid: _Grid = None  # what a posture between the grid's points is solved from
+
+    @property
+    def pivot(self) -> np.ndarray:
+        """The knuckle the fingers' curl turns about (hand frame, m)."""
+        return self.grid.pivot
 
     def hand2grasp(self, k: int) -> np.ndarray:
         """Candidate k's hand-to-grasp transform (its fingers as it has them)."""
@@ -122,8 +126,7 @@ class Candidates:
                         np.array([int(self.frame.max()) + 1 if len(self) else 0]))
         return dataclasses.replace(self, **{
             f.name: np.concatenate([getattr(self, f.name), getattr(row, f.name)])
-            for f in dataclasses.fields(self) if isinstance(getattr(self, f.name), np.ndarray)
-            and f.name != "pivot"})
+            for f in dataclasses.fields(self) if isinstance(getattr(self, f.name), np.ndarray)})
 
 
 @dataclass(frozen=True)
@@ -158,7 +161,7 @@ def _assemble(arm: Arm, grid: _Grid, thetas, flips, deltas, q_rad, cost, frame) 
         turn_deg=turn,
         slide_mm=(thetas[:, _freedom.SLIDE] - grid.theta_ref[_freedom.SLIDE]) * 1000,
         flipped=flips != grid.chosen_flip, flex=thetas[:, _freedom.FLEX], arm=arm,
-        pivot=grid.pivot, frame=frame, theta=thetas, flip=flips, delta=deltas, grid=grid)
+        frame=frame, theta=thetas, flip=flips, delta=deltas, grid=grid)
 
 
 def _slot_grid(kind: int, lo: float, hi: float, chosen: float, periodic_steps: int,

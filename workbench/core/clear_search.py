@@ -194,13 +194,14 @@ class ClearSearch:
                         spent += 1
                         elbow, wrist, hand = arm_frames(self.arm, np.radians(q[None]))
                         elbow, wrist = elbow[0] @ rot.T + at, wrist[0] @ rot.T + at
-                        c, _ = self._query(elbow, wrist, rot @ hand[0, :3, :3], far_m=band)
+                        hand_rot = rot @ hand[0, :3, :3]
+                        c, _ = self._query(elbow, wrist, hand_rot, far_m=band)
                         now = None if c is None else self._grade(q, c)
                         if now is None or now > grade or \
                                 self._body_room(elbow, wrist, far_m=band) < body_room:
                             continue
                         theta, delta, cost = trial_theta, trial_delta, c_trial
-                        best = (q, elbow, wrist, c, now)
+                        best = (q, elbow, wrist, hand_rot, now)
                         improved = True
                         break
                     if improved:
@@ -208,9 +209,9 @@ class ClearSearch:
             steps = [(slot, size / 2.0) for slot, size in steps]
         if best is None:
             return cand, k
-        q, elbow, wrist, _, now = best  # its clearance measured in full, as the grid's are
-        c = self.world.arm_clearance(at, elbow, wrist, rot @ arm_frames(
-            self.arm, np.radians(q[None]))[2][0, :3, :3], self.volumes, self.part)
+        q, elbow, wrist, hand_rot, now = best
+        # Its clearance measured in full (the steps' only up to the band), as the grid's are.
+        c = self.world.arm_clearance(at, elbow, wrist, hand_rot, self.volumes, self.part)
         moved = cand.with_posture(theta, flip, delta, q, cost)
         self.cand = moved
         self.clear[len(moved) - 1] = (elbow, wrist, c, now)

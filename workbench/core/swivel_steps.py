@@ -3,11 +3,11 @@ swivels, each judged in one pass (inside the joint ranges, holding the grasp, co
 the step before, how near a limit). A task's motion asks this at every step of every way of
 taking a control (``motion._swivel_choices``), so it is one call, not five numpy passes.
 
-The judgements are those of the Python functions that remain their reference, and that a
-test pins this equal to on random postures: the swivel family of
-``candidates.swivel_postures``, the reach test of ``motion._reaches``, the jump of
-``motion._jump_deg`` and the limit severity of ``checks.joint_limit_severity`` (the bands of
-``checks.joint_limit_bands`` and the upper arm's limit behind the body,
+The judgements are those of the numpy path that remains their reference, and that
+``tests/core/test_swivel_steps.py`` pins this equal to on random postures: the swivel family
+of ``candidates.swivel_postures``, the grasp held as ``kinematics.forward_many`` has it, the
+jump from the step before, and the limit severity of ``checks.joint_limit_severity`` (the
+bands of ``checks.joint_limit_bands`` and the upper arm's limit behind the body,
 ``arm.humerus_back_margin``). Right-arm shoulder frame, radians inside, the bands in degrees
 as ``checks`` has them.
 """
