@@ -8,8 +8,9 @@ the front view, so that the control travels from in reach to out of reach. Three
 
 For each drag, side by side in the same run:
 
-- ``LiveCell``: ``core.live.LiveCell.update`` alone for the same translations (the posture,
-  the checks, collisions included: the floor of what a drag can cost);
+- ``LiveCell``: ``core.live.LiveCell.update`` alone for the same translations, made as the
+  drag makes it (the static posture and its checks, collisions included, the task's motion
+  left to the analysis the release starts): the floor of what a drag can cost;
 - ``window``: the window's whole update per mouse move (``DragController.update``: LiveCell,
   the layout edited, the part's and point's actors moved, the arm redrawn, the marker,
   table and tree following), timed inside the handler; this is the rate the window can
@@ -115,8 +116,10 @@ def _drag(app, window, point_id: str, manikin_id: str, render: bool):
 def _live_rate(window, point_id, manikin_id, translations) -> float:
     from workbench.core.live import LiveCell
 
+    # as the drag makes it (``ui.drag.DragController.begin``): the static posture only
     live = LiveCell(window.layout, point_id, manikin_id, window.drag.collision_geometry(),
-                    move_part=window.drag.moves_with_part(window.layout.point(point_id)))
+                    move_part=window.drag.moves_with_part(window.layout.point(point_id)),
+                    follow_tasks=False)
     live.update(translations[0])  # warm
     t0 = time.perf_counter()
     for t in translations:

@@ -167,6 +167,40 @@ def test_posture_groups_follow_the_model(analysed_layout):
         sv.close()
 
 
+def test_a_dragged_points_posture_keeps_the_persons_actors_until_the_person_changes(
+        analysed_layout):
+    """A drag moves the point (the posture shown goes, the person at rest comes back) and
+    shows the new posture, at every mouse move: the person's body is drawn once, not at
+    every move (it cost a drag half its rate), and drawn anew when she moves."""
+    layout, results = analysed_layout
+    shift = np.array([[1, 0, 0, 0.01], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    with scene(layout, people=True) as sv:
+        sv.set_results(results)
+        people = sv.group("people")
+        assert people
+        sv.show_posture("near", "50M")
+        cell = sv.cell("near", "50M")
+        body = set(sv.group("posture")) - set(people)
+        for _ in range(2):
+            old = layout.point("near")
+            layout.replace_point(dataclasses.replace(old, primitive=old.primitive.transformed(
+                shift)))
+            assert sv.group("posture") == () and sv.group("people") == people
+            sv.results.set_live_cell("near", cell)  # as the drag does
+            sv.show_posture("near", "50M")
+            assert not sv.group("people")
+            shown = set(sv.group("posture"))
+            assert len(shown & body) >= 10  # the body's segments, the floor: the same actors
+            assert len(shown - body) >= 3  # the arm is the new posture's
+        m = layout.manikin("50M")
+        layout.replace_manikin(dataclasses.replace(m, position=(0.0, -0.1, 0.0)))
+        moved = sv.group("people")
+        assert moved and not set(moved) & set(people)
+        def back(props):  # the body's, not the floor grid's (the last, snapped to its mesh)
+            return min(p.GetBounds()[2] for p in props[:-1])
+
+        assert back(moved) == pytest.approx(back(people) - 0.1, abs=1e-6)  # 100 mm back
+
 def test_reach_envelope_group(layout):
     sv = SceneView(layout, vtkRenderer(), mesh_loader=load_ref)
     try:

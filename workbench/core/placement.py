@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -50,17 +51,25 @@ SHANK_TILTS_DEG = (0.0, -10.0, -20.0, -30.0, 10.0, 20.0)
 _LEGS_BELOW_KNEE = ("lower leg", "foot")
 
 
+@lru_cache(maxsize=64)
 def placed_body(manikin: ManikinPlacement, floor_z: float | None = None,
                 shank_tilt_deg: float = 0.0) -> tuple[body.BodySegment, ...]:
     """The manikin's body in the product frame. ``floor_z``: the floor's height (a seated
     manikin's lower legs reach down to it; ``None``: feet flat at her popliteal height);
-    ``shank_tilt_deg``: a seated manikin's lower legs' tilt (``body.body_segments``)."""
+    ``shank_tilt_deg``: a seated manikin's lower legs' tilt (``body.body_segments``).
+
+    Made once per manikin and floor (a drag asks for every manikin's body at every mouse
+    move: 2 ms each), so its segments' arrays are read-only."""
     below = None
     if manikin.posture == "seated" and floor_z is not None:
         below = float(manikin.position[2]) - floor_z
     t = manikin.body2world()
-    return tuple(s.transformed(t) for s in body.body_segments(
+    segments = tuple(s.transformed(t) for s in body.body_segments(
         manikin.anthropometry, manikin.posture, below, shank_tilt_deg))
+    for s in segments:
+        for a in (s.centre, s.rotation, s.half_core):
+            a.flags.writeable = False
+    return segments
 
 
 #: How far an arm may press into its own trunk, head or thighs before the posture is one no

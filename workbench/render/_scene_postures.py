@@ -149,10 +149,24 @@ class ScenePostures:
         key = (manikin, repr(placement), self.layout.manikins)
         if key == self._people_key and ("people",) in self._groups:
             return
-        body_props, floor = body_actors.body_props(manikin, set(), placement,
-                                                   self.layout.manikins)
+        body_props, floor = self._body_sketch(manikin, set(), placement)
         self._set_group(("people",), [*body_props, floor])
         self._people_key = key
+
+    def _body_sketch(self, manikin: ManikinPlacement, used: set[str], placement: dict | None
+                     ) -> tuple[list[vtkProp], vtkProp]:
+        """The manikin's body drawn around the arms ``used`` (``body_actors.body_props``),
+        built once per manikin, arms, placement and floor: a drag shows the person at rest
+        and her posture in turn at every mouse move, and building a body's actors costs
+        more than solving the posture."""
+        key = (manikin, frozenset(used), repr(placement), self.layout.manikins)
+        drawn = self._body_cache.get(key)
+        if drawn is None:
+            if len(self._body_cache) >= 8:
+                self._body_cache.clear()
+            drawn = self._body_cache[key] = body_actors.body_props(
+                manikin, used, placement, self.layout.manikins)
+        return drawn
 
     def show_posture(self, point_id: str, manikin_id: str, side: str | None = None) -> None:
         """Draw the manikin's arm(s) as the results have them at the point.
@@ -195,14 +209,7 @@ class ScenePostures:
             pts += arm_pts
         used = {h["hand"] for h in hands}
         placement = ((self.results.results or {}).get("placements") or {}).get(manikin_id)
-        body_key = (manikin, frozenset(used), repr(placement))
-        drawn = self._body_cache.get(body_key)
-        if drawn is None:  # the same body for every posture of this manikin
-            if len(self._body_cache) >= 8:
-                self._body_cache.clear()
-            drawn = self._body_cache[body_key] = body_actors.body_props(
-                manikin, used, placement, self.layout.manikins)
-        body_props, floor = drawn
+        body_props, floor = self._body_sketch(manikin, used, placement)
         props += [*body_props, floor]
         pts.append(manikin.shoulder2world("right")[:3, 3])
         pts.append(manikin.shoulder2world("left")[:3, 3])

@@ -155,7 +155,7 @@ class SceneView(ScenePicking, ScenePostures, SceneEnvelopes):
         self.results = ResultsModel(layout) if results is None else results
         self._results_shown = self.results.results  # the document the posture was drawn from
         self._posture: tuple[str, str, str | None] | None = None
-        self._body_cache: dict[tuple, list[vtkProp]] = {}  # (manikin, arms used) -> sketch
+        self._body_cache: dict[tuple, tuple] = {}  # (manikin, arms used, ...) -> sketch
         # point id -> (the point its actors were built for, their status colour, the shift
         # applied to them since): a moved point's actors are shifted, not rebuilt
         self._points_built: dict[str, tuple] = {}
