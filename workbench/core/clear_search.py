@@ -47,7 +47,8 @@ class ClearSearch:
         self.s2w, self.arm, self.settings = s2w, arm, settings
         self.body = world.only(world.own_parts) if world.own_parts else None
         self.queries = 0
-        self.palm_hits: set[int] = set()
+        #: The grasp frames whose palm is known to hit (by frame number).
+        self.palm_hits = np.zeros(int(cand.frame.max()) + 1 if len(cand) else 0, dtype=bool)
         #: The clear candidates found: k -> (elbow, wrist, clearance, grade), the grade
         #: (a joint at its limit, inside the clearance-warning band); ``cheapest``: the cost
         #: of the most natural clear one.
@@ -60,15 +61,11 @@ class ClearSearch:
 
     def open(self, ks: np.ndarray) -> np.ndarray:
         """The candidates among ``ks`` whose palm is not known to hit."""
-        if not self.palm_hits:
-            return ks
-        return ks[~np.isin(self.cand.frame[ks], list(self.palm_hits))]
+        return ks[~self.palm_hits[self.cand.frame[ks]]]
 
     def palm_skipped(self, ks: np.ndarray) -> np.ndarray:
         """The candidates among ``ks`` whose palm is known to hit."""
-        if not self.palm_hits:
-            return ks[:0]
-        return ks[np.isin(self.cand.frame[ks], list(self.palm_hits))]
+        return ks[self.palm_hits[self.cand.frame[ks]]]
 
     def best(self):
         """The preferred clear candidate, ``(k, elbow, wrist, clearance)``, or None: within
@@ -104,11 +101,11 @@ class ClearSearch:
                     return  # past the margin: no better one further along ``ks``
                 frame = int(cand.frame[k])
                 self.visited[k] = True
-                if frame in self.palm_hits:  # found within this chunk
+                if self.palm_hits[frame]:  # found within this chunk
                     continue
                 c, palm = self._query(elbows[j], wrists[j], hands[j])
                 if palm:
-                    self.palm_hits.add(frame)
+                    self.palm_hits[frame] = True
                 if c is None:
                     continue
                 self.cheapest = min(self.cheapest, float(cand.cost[k]))
