@@ -15,8 +15,11 @@ For each drag, side by side in the same run:
   the layout edited, the part's and point's actors moved, the arm redrawn, the marker,
   table and tree following), timed inside the handler; this is the rate the window can
   follow a pointer at when drawing a frame is cheap (a GPU draws this scene in a few ms);
-- ``window + frame``: the same with the view rendered after every move, in this machine's
-  software renderer (OSMesa / llvmpipe): what a display without a GPU shows.
+- ``window + frame``: the same with the view drawn as the window's event loop draws it (its
+  render timer, one frame for the moves of one pass of the loop: the frames drawn are
+  counted), in this machine's software renderer (OSMesa / llvmpipe): what a display
+  without a GPU shows. Until 2026-12-24 (night) the bench drew a second frame of its own
+  after every move, which halved this column.
 
     QT_QPA_PLATFORM=offscreen VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow \
         python tests/bench/bench_drag.py
@@ -92,14 +95,16 @@ def _drag(app, window, point_id: str, manikin_id: str, render: bool):
     if not render:  # frames cost nothing (as on a GPU): only the window's own work is timed
         vp._render_timer.timeout.disconnect(vp.render_now)
         widget.setUpdatesEnabled(False)
+    frames = [0]
+    observer = vp.render_window.AddObserver("StartEvent",
+                                            lambda *_: frames.__setitem__(0, frames[0] + 1))
     QTest.mousePress(widget, Qt.MouseButton.LeftButton, no, start)
     t0 = time.perf_counter()
     for i in range(1, MOVES + 1):
         QTest.mouseMove(widget, start + QPoint(0, -STEP_PX * i))
-        if render:
-            vp.render_now()
-        app.processEvents()
+        app.processEvents()  # the view's render timer draws the frame the move asked for
     wall = (time.perf_counter() - t0) / MOVES
+    vp.render_window.RemoveObserver(observer)
     QTest.mouseRelease(widget, Qt.MouseButton.LeftButton, no,
                        start + QPoint(0, -STEP_PX * MOVES))
     vp.point_dragged.disconnect(record)
@@ -110,7 +115,7 @@ def _drag(app, window, point_id: str, manikin_id: str, render: bool):
     status = window.state.cell(point_id, manikin_id)["status"]
     window.undo_stack.undo()  # back where it was for the next drag
     app.processEvents()
-    return times, wall, translations, status
+    return times, (wall, frames[0]), translations, status
 
 
 def _live_rate(window, point_id, manikin_id, translations) -> float:
@@ -134,12 +139,12 @@ def main() -> str:
     for point_id, manikin_id in DRAGS:
         times, _, translations, status = _drag(app, window, point_id, manikin_id,
                                                render=False)
-        _, wall, _, _ = _drag(app, window, point_id, manikin_id, render=True)
+        _, (wall, frames), _, _ = _drag(app, window, point_id, manikin_id, render=True)
         live = _live_rate(window, point_id, manikin_id, translations)
         med = float(np.median(times))
         p90 = float(np.percentile(times, 90))
         rows.append((point_id, manikin_id, live, 1.0 / med, med * 1e3, p90 * 1e3,
-                     1.0 / wall, status, float(np.linalg.norm(translations[-1]))))
+                     1.0 / wall, frames, status, float(np.linalg.norm(translations[-1]))))
     size = window.viewport.render_window.GetSize()
     window.undo_stack.setClean()
     window.close()
@@ -148,11 +153,11 @@ def main() -> str:
              f"front view, the 3D view {size[0]} x {size[1]} px, OSMesa software rendering), "
              "collisions on.", "",
              "| point | manikin | LiveCell | window | window: median / p90 per update | "
-             "window + frame (software) | dragged | status at the end |",
+             "window + frame (software): moves / frames drawn | dragged | status at the end |",
              "|---|---|---:|---:|---:|---:|---:|---|"]
-    for pid, mid, live, rate, med, p90, framed, status, dist in rows:
+    for pid, mid, live, rate, med, p90, framed, frames, status, dist in rows:
         lines.append(f"| {pid} | {mid} | {live:.0f}/s | {rate:.0f}/s | {med:.1f} / {p90:.1f} ms"
-                     f" | {framed:.0f}/s | {dist * 1000:.0f} mm | {status} |")
+                     f" | {framed:.0f}/s / {frames} | {dist * 1000:.0f} mm | {status} |")
     rates = [r[3] for r in rows]
     lines += ["", f"The window's update rate: {min(rates):.0f}-{max(rates):.0f}/s "
               f"(median of the per-update times of each drag)."]
