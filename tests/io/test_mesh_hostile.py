@@ -22,13 +22,21 @@ from pathlib import Path
 import pytest
 from test_meshes import BOTTLE_STEP, DATA, G1000_STL, KNOB_FACES, KNOB_STL, PANEL
 
-from workbench.io import _loader_runner, _mesh_backends, meshes
+from workbench.io import _loader_runner, _mesh_backends, mesh_store, meshes
 from workbench.io import _mesh_sniff as sniff
 from workbench.io.meshes import (
     SUPPORTED_SUFFIXES,
     MeshError,
     load_mesh,
 )
+
+
+@pytest.fixture(autouse=True)
+def _every_reading_runs_its_reader(monkeypatch):
+    """These are tests of the readers: none may be skipped by a file's reading kept from
+    an earlier test (``io.mesh_store``)."""
+    monkeypatch.setenv(mesh_store.CACHE_ENV, "off")
+
 
 # --------------------------------------------------------------------------------------
 # Broken input: always a MeshError naming the file, never a library traceback

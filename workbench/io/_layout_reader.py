@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from workbench.core import anthropometry as anthro
 from workbench.core.grasps import COMPATIBLE_MODES, GRASP_MODES
@@ -80,6 +79,8 @@ def _placement_from_file(doc: Mapping[str, Any] | None) -> np.ndarray:
     if not all(math.isfinite(a) for a in angles):
         raise ValueError(f"rotation_deg: must be finite, got {angles}")
     if any(angles):
+        from scipy.spatial.transform import Rotation  # here: scipy.spatial takes 0.4 s
+
         t[:3, :3] = Rotation.from_euler(EULER_SEQUENCE, angles, degrees=True).as_matrix()
     return t
 
@@ -89,6 +90,8 @@ def _readable_angles(rot: np.ndarray) -> list[float]:
     be (90 rather than 90.00000000000001): people read and edit them."""
     if np.array_equal(rot, np.eye(3)):
         return [0.0, 0.0, 0.0]
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial takes 0.4 s
+
     with warnings.catch_warnings():  # gimbal lock: scipy still returns a valid triple
         warnings.simplefilter("ignore")
         raw = Rotation.from_matrix(rot).as_euler(EULER_SEQUENCE, degrees=True)

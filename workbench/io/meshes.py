@@ -45,6 +45,7 @@ import numpy as np
 
 from workbench.core.transforms import check_transform
 from workbench.io import _mesh_clean as clean
+from workbench.io import mesh_store
 from workbench.io._cad_text import DeclaredUnit, iges_declared_unit, step_declared_units
 from workbench.io._mesh_backends import _LOADERS, _count, _RawPart, _RawScene
 from workbench.io._reading_order import reading_names, reading_order
@@ -399,6 +400,11 @@ def load_mesh(
     STEP tessellations, which cascadio splits per B-rep face), faces whose height is at
     most 1 nm are dropped, and vertices no face uses are removed. Non-finite coordinates
     are never repaired: they mean a broken exporter, and the user should know.
+
+    A file read before (the same bytes and name, read with the same ``units`` and
+    ``split`` by the same workbench) is taken as it was read from the store on disk of
+    :mod:`workbench.io.mesh_store`, its reader not run; the report's last line but the
+    placement's says so.
     """
     path = pathlib.Path(path)
     if split not in _SPLITS:
@@ -419,6 +425,36 @@ def load_mesh(
     if cad is not None and cad.verdict == "contradicts":
         raise _error(path, _cad_units_problem(cad, units))
 
+    # The same bytes read with the same options before: as they were read (io.mesh_store).
+    folder = mesh_store.cache_dir()
+    entry = None if folder is None else mesh_store.Entry(folder, file_sha256(path), path.name,
+                                                         units, split)
+    reading = None if entry is None else entry.get()
+    if reading is None:
+        reading = _read(path, suffix, units, split, cad, timeout_s, memory_limit_mb)
+        if entry is not None and file_sha256(path) == entry.file_sha256:  # unchanged since
+            entry.put(reading)
+    parts = [MeshPart(*p) for p in reading.parts]
+    report = list(reading.report)
+    if matrix is not None:
+        rotation, translation = matrix[:3, :3], matrix[:3, 3]
+        parts = [
+            MeshPart(p.name, p.vertices @ rotation.T + translation, p.faces, p.colour)
+            for p in parts
+        ]
+        report.append(
+            "placed in the product frame (translation "
+            + ", ".join(f"{x:g}" for x in translation)
+            + " m)"
+        )
+    return LoadedMesh(path=path, units=reading.units, parts=tuple(parts), report=tuple(report))
+
+
+def _read(path: pathlib.Path, suffix: str, units: str | None, split: str,
+          cad: CadUnits | None, timeout_s: float, memory_limit_mb: float
+          ) -> mesh_store.Reading:
+    """The file read by its backend, in metres, cut into parts as ``split`` says and
+    cleaned, before any placement (:func:`load_mesh`)."""
     raw = _LOADERS[SUPPORTED_SUFFIXES[suffix]](path, suffix, timeout_s, memory_limit_mb)
     report = [f"read as {MESH_FORMATS[suffix].name} by {raw.backend}"]
     report += raw.notes
@@ -479,18 +515,8 @@ def load_mesh(
         parts = _split_components(parts[0], stem)
         report.append(f"split into {len(parts)} connected components")
 
-    if matrix is not None:
-        rotation, translation = matrix[:3, :3], matrix[:3, 3]
-        parts = [
-            MeshPart(p.name, p.vertices @ rotation.T + translation, p.faces, p.colour)
-            for p in parts
-        ]
-        report.append(
-            "placed in the product frame (translation "
-            + ", ".join(f"{x:g}" for x in translation)
-            + " m)"
-        )
-    return LoadedMesh(path=path, units=read_units, parts=tuple(parts), report=tuple(report))
+    return mesh_store.Reading(read_units, tuple((p.name, p.vertices, p.faces, p.colour)
+                                                for p in parts), tuple(report))
 
 
 def _split_components(part: MeshPart, stem: str) -> list[MeshPart]:
