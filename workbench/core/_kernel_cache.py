@@ -19,7 +19,8 @@ from pathlib import Path
 #: they compile in (numba freezes a global's value into the kernel) or whose structures
 #: they take (``arm.ArmKernel``: the machine code reads its fields by position, and the
 #: cache tells one layout from another by the fields' types alone).
-KERNEL_MODULES = ("arm_kernels", "adjustment", "swivel", "freedom_search", "freedom")
+KERNEL_MODULES = ("arm_kernels", "adjustment", "swivel", "freedom_search", "freedom",
+                  "swivel_steps")
 CONSTANT_MODULES = ("arm", "hand_freedom")
 _HERE = Path(__file__).resolve().parent
 _STAMP = "workbench-kernels.sha256"
