@@ -4,6 +4,7 @@ person moves, and the verdict of its worst step."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import re
 from pathlib import Path
@@ -236,6 +237,41 @@ def test_a_quarter_turn_of_a_knob_ahead_of_the_shoulder_brings_no_joint_near_a_l
     flagged = {labels[c.point]: _task_finding(c.hands[0]).reason for c in result.cells
                if _task_finding(c.hands[0]).severity != "ok"}
     assert not flagged, flagged
+
+
+def test_a_quarter_turn_of_a_pinched_knob_in_front_of_the_body_needs_no_regrasp():
+    """Nobody lets go of a knob to turn it a quarter: the forearm's 160 deg (Norkin & White)
+    cover it, and the hand rolls on its pinch about the line between the pads (a pinch
+    holds no torque about it) where the wrist would run out of room. Knobs facing the 5F and
+    the 50M at the body's midline and halfway to the shoulder, 350 and 450 mm ahead, from
+    waist to chest height (among the knobs of ``tests/bench/scan_turns.py``, whose 128
+    turns for these two re-grasped 14 times before the roll), turned a quarter either way;
+    and a selector on a desk, its axis tilted 50 deg back from the vertical, turned one 45
+    deg click by the seated 50M: no re-grasp. (The 95M still re-grasps once, the knob at
+    his midline 350 mm ahead at 1.1 m turned -90 deg: his wrist starts near its extension
+    limit.)"""
+    points = [InteractionPoint(f"k{i}", f"Knob x {x} m, {ahead} m ahead at {high} m, "
+                                        f"{angle:+.0f} deg",
+                               Cylinder(centre=(x, ahead, high), axis=(0, -1, 0),
+                                        radius=0.018, length=0.02),
+                               "pad_to_pad", "right", task=Task("turn", angle_deg=angle))
+              for i, (x, ahead, high, angle) in enumerate(itertools.product(
+                  (0.0, 0.1), (0.35, 0.45), (1.0, 1.1, 1.2), (90.0, -90.0)))]
+    result = analyze(Layout(name="knobs", parts=[], points=points,
+                            manikins=[m for m in default_manikins() if m.id != "95M"]))
+    labels = {p.id: p.label for p in points}
+    regrasped = [f"{c.manikin} {labels[c.point]}: {_task_finding(c.hands[0]).reason}"
+                 for c in result.cells if c.hands[0].motion.regrasps]
+    assert not regrasped, regrasped
+    seated = dataclasses.replace(next(m for m in default_manikins() if m.id == "50M"),
+                                 posture="seated", position=(0.0, 0.0, 0.45))
+    tilt = math.radians(50.0)
+    selector = InteractionPoint("mode", "Mode selector", Cylinder(
+        centre=(0.20, 0.35, 0.80), axis=(0.0, -math.sin(tilt), math.cos(tilt)), radius=0.018,
+        length=0.022), "pad_to_pad", "right", task=Task("turn", angle_deg=45.0))
+    click = analyze(Layout(name="console", parts=[], points=[selector],
+                           manikins=[seated])).cells[0].hands[0]
+    assert not click.motion.regrasps, _task_finding(click).reason
 
 
 def test_a_knob_on_a_panel_at_shoulder_height_turned_a_quarter_is_within_reach_and_range():

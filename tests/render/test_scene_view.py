@@ -479,6 +479,51 @@ def test_the_drawn_fingers_curl_as_the_posture_chose_and_reach_the_knob(monkeypa
             sv.close()
 
 
+def test_every_step_of_a_turn_draws_the_fingers_on_the_knob(monkeypatch):
+    """A turn's video and its player draw each step's hand (``core.results.step_hands``):
+    the hand turns with the knob (and rolls on its pinch), and its fingers must stay on the
+    knob as the static posture's do (within its radius and 20 mm of the step's grasp
+    point). Drawn with the static posture's grasp axes at every step, as they were, the
+    curl read from them was lost after step 0 and the fingers stood off the knob."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    from workbench.core.analysis import analyze
+    from workbench.core.results import step_hands
+    from workbench.io.layout_file import load_layout
+    from workbench.render import actors
+
+    layout = load_layout(Path(__file__).resolve().parents[2] / "layouts"
+                         / "operation_panel.json")
+    results = analyze(layout, None, points=["knob_speed"]).to_dict()
+    radius = layout.point("knob_speed").primitive.radius
+    drawn = []
+    real = actors.arm_actors
+
+    def spy(*args, **kwargs):
+        drawn.append(real(*args, **kwargs))
+        return drawn[-1]
+
+    monkeypatch.setattr(actors, "arm_actors", spy)
+    with OffscreenRenderer((320, 240)) as off:
+        sv = SceneView(layout, off.renderer, mesh_loader=load_ref, subscribe=False)
+        sv.set_results(results)
+        try:
+            for cell in results["cells"]:
+                steps = step_hands(cell)
+                assert len(steps) > 10
+                for i, hands in enumerate(steps):
+                    drawn.clear()
+                    sv.show_hands("knob_speed", cell["manikin"], hands, cell["status"])
+                    pts = vtk_to_numpy(drawn[0]["hand"].GetMapper().GetInput().GetPoints()
+                                       .GetData())
+                    gap = np.linalg.norm(pts - np.asarray(hands[0]["grasp_mm"]) / 1000.0,
+                                         axis=1).min()
+                    assert gap <= radius + 0.020, (cell["manikin"], i, gap)
+        finally:
+            drawn.clear()
+            sv.close()
+
+
 def test_an_arm_in_a_part_is_drawn_red_where_it_hits_and_the_part_see_through(
         analysed_layout, monkeypatch):
     """A collision shows where it is: the segment that goes into the part in the problem

@@ -12,16 +12,18 @@ slide on a knob as it turns).
 the hand locked on the moving control, the elbow swivel the engine's), and keeps the motion
 continuous: a step whose posture would jump from the step before (the elbow swung across,
 the forearm flipped) takes instead the posture on the step's swivel family nearest the last
-one. Where the next step would put a joint at its limit, a person turning a knob lets go and
-takes it again, and so does the motion (``regrasp``): the most natural grasp of the control
-as it is turned then, from which the turn goes on. A push or a pull cannot be re-grasped.
+one. A pinched knob's hand may roll on its pinch, about the line between its pads, where
+that keeps a joint off its limits (:data:`ROLL_STEPS_DEG`). Where the next step would still
+put a joint at its limit, a person turning a knob lets go and takes it again, and so does
+the motion (``regrasp``): the most natural grasp of the control as it is turned then, from
+which the turn goes on. A push or a pull cannot be re-grasped.
 A turn also starts as a person takes a knob to turn it: where the resting grasp would not
 turn it clear of the joint limits, the hand takes the knob wound up against the turn, or
 otherwise, whichever way its whole turn goes best (:func:`turn_starts`, judged by
 ``task_checks.judge_motion``).
 
 Product frame, metres and radians inside; the hand's own grasp (fingers as the static
-posture chose them) is kept along the whole motion.
+posture chose them) is kept along the whole motion, rolled on a pinch as said.
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ from workbench.core.checks import (
     joint_limit_bands,
     joint_limit_severity,
 )
+from workbench.core.hand_freedom import SPIN
 from workbench.core.kinematics import forward_many
 from workbench.core.posture import (
     Solution,
@@ -52,7 +55,7 @@ from workbench.core.posture import (
 )
 from workbench.core.swivel_steps import NOT_A_CANDIDATE, swivel_steps
 from workbench.core.task_path import TaskPath
-from workbench.core.transforms import rotation_angle
+from workbench.core.transforms import rotation_about, rotation_angle
 
 __all__ = [
     "JUMP_DEG",
@@ -113,6 +116,9 @@ class Motion:
     #: it starts as it rests): a turn the resting grasp cannot finish starts "wound up"
     #: (:func:`follow`), and step 0 is then the motion's own.
     wound_deg: float = 0.0
+    #: How far the hand rolled on its pinch during the motion, at most (deg, 0: it kept
+    #: the grasp it started with): :func:`follow`.
+    rolled_deg: float = 0.0
 
     def with_world(self, arm: Arm, shoulder2world: np.ndarray) -> Motion:
         """This motion with its joints' positions in the product frame."""
@@ -164,8 +170,11 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
     swivel family), the motion takes one continuous with the step before: no joint moves
     more than :data:`JUMP_DEG`. Of those it prefers, in order, one clear of the product
     (``obstacles``), one with no joint at a limit, then the one nearest the last swivel: a
-    person keeps the arm as it is while it serves. Where every one would put a joint at its
-    limit (or none holds the control), ``regrasp`` may take the control afresh.
+    person keeps the arm as it is while it serves. Where every one would put a joint near
+    its limit or the arm into the product, a pinched knob's hand rolls on its pinch if that
+    serves better (within the pinch's freedom, ``target``'s); where every one would still put
+    a joint at its limit (or none holds the control), ``regrasp`` may take the control
+    afresh.
 
     Parameters
     ----------
@@ -188,7 +197,8 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
     target : Target, optional
         The static posture's target with the hand's freedom: a round control that the
         static grasp cannot turn all the way is taken otherwise to start where one serves
-        (the first of :func:`turn_starts`).
+        (the first of :func:`turn_starts`); a pinch's freedom to tilt about its pinch line
+        bounds how far the hand may roll on it.
     taken : (Solution, float), optional
         How the hand takes the control to start (one of :func:`turn_starts`: the posture
         and how far its grasp is turned from ``start``'s, deg), instead of the first.
@@ -198,9 +208,13 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
     if taken is None and regrasp is not None and path.round:
         taken = next(turn_starts(arm, path, start, world2shoulder, settings, obstacles,
                                  target))
+    resting = start
     start, wound_deg = (start, 0.0) if taken is None else taken
     n = len(path)
     h2g = arm.hand2grasp if start.hand2grasp is None else start.hand2grasp
+    spin = _pinch_spin(target) if path.round else None
+    room = _roll_room(start, spin, resting)
+    rolled, most_rolled = 0.0, 0.0
     held = _hand_frame(start, arm)  # the hand frame at progress 0, shoulder frame
     q = np.empty((n, 7))
     reached = np.zeros(n, dtype=bool)
@@ -225,12 +239,23 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
         # again at every step (the static posture's finding says why): the best is checked.
         step = _continuous_step(arm, grasp, q[i - 1], swivel, settings, obstacles, i,
                                 checks=1 if collides[i - 1] else _CLEAR_CHECKS)
+        if room is not None and (step is None or _badness(step[1], step[3])
+                                 > _badness(int(severity[i - 1]), bool(collides[i - 1]))):
+            # A person turning a pinched knob rolls the hand on the pinch before a joint
+            # runs out of range: the pads stay where they are on the knob.
+            rolls = _rolled_step(arm, path, i, held, h2g, q[i - 1], swivel, settings,
+                                 obstacles, collides[i - 1], rolled, room, world2shoulder)
+            if rolls is not None and (step is None or _badness(rolls[0][1], rolls[0][3])
+                                      < _badness(step[1], step[3])):
+                step, held, rolled, grasp = rolls
+                target[i] = grasp
+                most_rolled = max(most_rolled, abs(rolled))
         stuck = step is None or step[1] == 2 or (step[3] and not collides[i - 1])
         if stuck and regrasp is not None and (
                 abs(math.degrees(path.progress[i] - path.progress[tried])) >= REGRASP_MIN_DEG
                 or tried == 0):
             tried = i  # a fresh grasp that does not help now will not a step later
-            fresh = regrasp(i)
+            fresh = taken_afresh = regrasp(i)
             if fresh is not None and fresh.converged and path.round:
                 fresh = _wound(arm, path, i, fresh, world2shoulder, settings, obstacles)
             if fresh is not None and fresh.converged:
@@ -245,6 +270,7 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
                     regrasps.append(i)
                     h2g = arm.hand2grasp if fresh.hand2grasp is None else fresh.hand2grasp
                     held = fresh_held
+                    room, rolled = _roll_room(fresh, spin, taken_afresh), 0.0
                     target[i] = _grasps(held, path.motions[i:i + 1], world2shoulder,
                                         arm.hand2grasp)[0]
                     step = (fresh.q, fresh_severity, float(fresh.swivel_deg), fresh_hits)
@@ -261,7 +287,68 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
         hand2grasp[i] = h2g
     return Motion(path, q, reached, shortfall, severity, collides,
                   joint_limit_bands(q, arm, settings), tuple(regrasps), hand2grasp,
-                  target=target, wound_deg=wound_deg)
+                  target=target, wound_deg=wound_deg, rolled_deg=math.degrees(most_rolled))
+
+
+#: How far a pinched knob's hand may roll on its pinch from one step to the next, as tried
+#: (deg): the pads stay on the knob, the hand turns about the line between them (a
+#: two-finger pinch holds no torque about that line), within the grasp's freedom to tilt
+#: about it (``grasps.GRASP_FREEDOM``'s spin). An ENGINEERING CHOICE: the smallest roll
+#: that serves, in 10 deg steps up to the step limit of the joints.
+ROLL_STEPS_DEG = (10.0, -10.0, 20.0, -20.0)
+
+
+def _pinch_spin(target: Target | None) -> float | None:
+    """How far (rad) the grasp's freedom lets the hand turn about its grasp x-axis either
+    way, where that is a pinch line it may roll about: a bounded ``spin`` (a pinched
+    knob's); None for a free spin (a handle's, about its own axis, the turn's) or none."""
+    spin = None if target is None or target.freedom is None else target.freedom.spin
+    if spin is None or spin[1] - spin[0] >= 2.0 * math.pi - 1e-9:
+        return None
+    return max(abs(spin[0]), abs(spin[1]))
+
+
+def _roll_room(sol: Solution, spin: float | None, before: Solution
+               ) -> tuple[float, float] | None:
+    """How far (rad) the hand holding ``sol`` may roll on its pinch, ``(low, high)``: what
+    the pinch's ``spin`` freedom (:func:`_pinch_spin`) leaves either side of the posture's
+    own turn about the pinch line (a roll adds to it: the freedom's ``Rx(spin)`` is the
+    grasp frame's last turn). A grasp wound round the knob (``sol`` solved exactly, with no
+    freedom's parameters) keeps the turn about the pinch line of the grasp it was wound
+    from, ``before``. None where there is no such freedom."""
+    theta = sol.freedom_theta if sol.freedom_theta is not None else before.freedom_theta
+    if spin is None or theta is None:
+        return None
+    own = float(theta[SPIN])
+    return (-spin - own, spin - own)
+
+
+def _rolled_step(arm: Arm, path: TaskPath, i: int, held: np.ndarray, h2g: np.ndarray,
+                 previous: np.ndarray, swivel_deg: float, settings: Settings,
+                 obstacles: Obstacles | None, collided: bool, rolled: float,
+                 room: tuple[float, float], world2shoulder: np.ndarray):
+    """Step ``i`` with the hand rolled on its pinch (about its grasp x-axis, through the
+    grasp point) by the smallest of :data:`ROLL_STEPS_DEG` that takes the step off the
+    joints' near-limit bands and out of the product, the whole roll from the start
+    (``rolled`` already, rad) within ``room``: ``(step, the rolled hand frame at progress
+    0, rolled, the step's grasp frame)``, or None (the least bad if none is clear)."""
+    best = None
+    for r in np.radians(ROLL_STEPS_DEG):
+        if not room[0] <= rolled + r <= room[1]:
+            continue
+        turn = np.eye(4)
+        turn[:3, :3] = rotation_about(np.array([1.0, 0.0, 0.0]), float(r))
+        held_r = held @ h2g @ turn @ np.linalg.inv(h2g)
+        grasp = _grasps(held_r, path.motions[i:i + 1], world2shoulder, arm.hand2grasp)[0]
+        step = _continuous_step(arm, grasp, previous, swivel_deg, settings, obstacles, i,
+                                checks=1 if collided else _CLEAR_CHECKS)
+        if step is None:
+            continue
+        if step[1] == 0 and not step[3]:
+            return step, held_r, rolled + float(r), grasp
+        if best is None or _badness(step[1], step[3]) < _badness(best[0][1], best[0][3]):
+            best = (step, held_r, rolled + float(r), grasp)
+    return best
 
 
 #: A re-grasp must let the turn go on at least this far (deg) before a joint reaches its

@@ -317,7 +317,8 @@ def motion_dict(motion: Motion) -> dict:
         **({} if motion.elbow is None else {
             "elbow_mm": [to_mm(p) for p in motion.elbow],
             "wrist_mm": [to_mm(p) for p in motion.wrist],
-            "grasp_mm": [to_mm(g[:3, 3]) for g in motion.grasp]}),
+            "grasp_mm": [to_mm(g[:3, 3]) for g in motion.grasp],
+            "grasp_axes": [np.round(g[:3, :3], 6).tolist() for g in motion.grasp]}),
     }
 
 
@@ -325,9 +326,12 @@ def motion_step(hand: dict, i: int) -> dict:
     """A results hand (``HandResult.to_dict``) as it is at step ``i`` of its motion: the
     step's joint angles and positions in the hand's own fields, what a view draws."""
     motion = hand["motion"]
-    return {**hand, "q_deg": named_joints(motion["q_deg"][i]),
+    step = {**hand, "q_deg": named_joints(motion["q_deg"][i]),
             "elbow_mm": motion["elbow_mm"][i], "wrist_mm": motion["wrist_mm"][i],
             "grasp_mm": motion["grasp_mm"][i], "shortfall_mm": 0.0}
+    if motion.get("grasp_axes"):  # the grasp as held then (the fingers drawn as they hold)
+        step["grasp_axes"] = motion["grasp_axes"][i]
+    return step
 
 
 class MotionError(ValueError):

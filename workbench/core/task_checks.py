@@ -228,10 +228,14 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
                              for n, (a, b) in zip(JOINT_NAMES, lo_hi, strict=True)},
         "worst_rula": int(rula.max()),
         "wound_deg": round(motion.wound_deg, 1),
+        "rolled_deg": round(motion.rolled_deg, 1),
     }
-    # How the hand took the control, where not as the static posture holds it.
+    # How the hand took the control, where not as the static posture holds it, and how it
+    # rolled on its pinch as it turned.
     wound = (f"; the hand takes it {motion.wound_deg:.0f} deg round from its static grasp "
              "to start, for the range the turn needs" if not static else "")
+    if motion.rolled_deg >= 0.5:
+        wound += f"; the hand rolls up to {motion.rolled_deg:.0f} deg on its pinch as it turns"
     if problems or warnings:
         severity, items = ("problem", problems) if problems else ("warning", warnings)
         items.sort()
