@@ -433,6 +433,56 @@ def test_a_part_of_several_nodes_is_drawn_as_one_mesh_of_them():
         cache.arrays(Part("x", "X", ref, ("wheel", "gear")))
 
 
+class _HandSpy:
+    """The hands a view draws (``actors.arm_actors`` watched), and how near the drawn hand
+    comes to a grasp point."""
+
+    def __init__(self, monkeypatch):
+        from workbench.render import actors
+
+        self.drawn: list[dict] = []
+        real = actors.arm_actors
+
+        def spy(*args, **kwargs):
+            self.drawn.append(real(*args, **kwargs))
+            return self.drawn[-1]
+
+        monkeypatch.setattr(actors, "arm_actors", spy)
+
+    def gap(self, draw, grasp_mm) -> float:
+        """The drawn hand's nearest point to ``grasp_mm`` (m), as ``draw()`` draws it."""
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+
+        self.drawn.clear()
+        draw()
+        pts = vtk_to_numpy(self.drawn[0]["hand"].GetMapper().GetInput().GetPoints().GetData())
+        self.drawn.clear()  # no actor outlives the view
+        return float(np.linalg.norm(pts - np.asarray(grasp_mm) / 1000.0, axis=1).min())
+
+
+@contextmanager
+def _shown(layout, results):
+    """An offscreen view of ``layout`` with ``results``, closed after."""
+    with OffscreenRenderer((320, 240)) as off:
+        sv = SceneView(layout, off.renderer, mesh_loader=load_ref, subscribe=False)
+        sv.set_results(results)
+        try:
+            yield sv
+        finally:
+            sv.close()
+
+
+def _panel_results(points, geometry: bool):
+    from workbench.core.analysis import analyze
+    from workbench.io.geometry import load_layout_geometry
+    from workbench.io.layout_file import load_layout
+
+    layout = load_layout(Path(__file__).resolve().parents[2] / "layouts"
+                         / "operation_panel.json")
+    geom = load_layout_geometry(layout) if geometry else None
+    return layout, analyze(layout, geom, points=points).to_dict()
+
+
 def test_the_drawn_fingers_curl_as_the_posture_chose_and_reach_the_knob(monkeypatch):
     """The hand's freedom curls or straightens the fingers about the knuckles (a knob the
     fingers point at is pinched with them straighter): the grasp turns with them, so a hand
@@ -440,43 +490,16 @@ def test_the_drawn_fingers_curl_as_the_posture_chose_and_reach_the_knob(monkeypa
     posture's curl (read from the results' grasp axes), the fingers come to within the
     knob's radius and 20 mm (the sketch's fingers are the four's middle, the index pinches)
     of the grasp point, for every manikin on the speed knob and the guarded knob."""
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-
-    from workbench.core.analysis import analyze
-    from workbench.io.geometry import load_layout_geometry
-    from workbench.io.layout_file import load_layout
-    from workbench.render import actors
-
-    layout = load_layout(Path(__file__).resolve().parents[2] / "layouts"
-                         / "operation_panel.json")
-    points = ["knob_speed", "knob_guarded"]
-    results = analyze(layout, load_layout_geometry(layout), points=points).to_dict()
+    layout, results = _panel_results(["knob_speed", "knob_guarded"], geometry=True)
     curls = [c["hands"][0]["grasp_choice"].get("finger_curl_deg", 0.0) for c in results["cells"]]
     assert any(abs(c) > 10 for c in curls)  # the freedom did curl them
-    drawn = []
-    real = actors.arm_actors
-
-    def spy(*args, **kwargs):
-        drawn.append(real(*args, **kwargs))
-        return drawn[-1]
-
-    monkeypatch.setattr(actors, "arm_actors", spy)
-    with OffscreenRenderer((320, 240)) as off:
-        sv = SceneView(layout, off.renderer, mesh_loader=load_ref, subscribe=False)
-        sv.set_results(results)
-        try:
-            for cell in results["cells"]:
-                drawn.clear()
-                sv.show_posture(cell["point"], cell["manikin"])
-                hand = drawn[0]["hand"].GetMapper().GetInput()
-                pts = vtk_to_numpy(hand.GetPoints().GetData())
-                grasp = np.asarray(cell["hands"][0]["grasp_mm"]) / 1000.0
-                radius = layout.point(cell["point"]).primitive.radius
-                gap = np.linalg.norm(pts - grasp, axis=1).min()
-                assert gap <= radius + 0.020, (cell["point"], cell["manikin"], gap)
-        finally:
-            drawn.clear()  # no actor outlives the view
-            sv.close()
+    spy = _HandSpy(monkeypatch)
+    with _shown(layout, results) as sv:
+        for cell in results["cells"]:
+            gap = spy.gap(lambda c=cell: sv.show_posture(c["point"], c["manikin"]),
+                          cell["hands"][0]["grasp_mm"])
+            radius = layout.point(cell["point"]).primitive.radius
+            assert gap <= radius + 0.020, (cell["point"], cell["manikin"], gap)
 
 
 def test_every_step_of_a_turn_draws_the_fingers_on_the_knob(monkeypatch):
@@ -485,43 +508,19 @@ def test_every_step_of_a_turn_draws_the_fingers_on_the_knob(monkeypatch):
     knob as the static posture's do (within its radius and 20 mm of the step's grasp
     point). Drawn with the static posture's grasp axes at every step, as they were, the
     curl read from them was lost after step 0 and the fingers stood off the knob."""
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-
-    from workbench.core.analysis import analyze
     from workbench.core.results import step_hands
-    from workbench.io.layout_file import load_layout
-    from workbench.render import actors
 
-    layout = load_layout(Path(__file__).resolve().parents[2] / "layouts"
-                         / "operation_panel.json")
-    results = analyze(layout, None, points=["knob_speed"]).to_dict()
+    layout, results = _panel_results(["knob_speed"], geometry=False)
     radius = layout.point("knob_speed").primitive.radius
-    drawn = []
-    real = actors.arm_actors
-
-    def spy(*args, **kwargs):
-        drawn.append(real(*args, **kwargs))
-        return drawn[-1]
-
-    monkeypatch.setattr(actors, "arm_actors", spy)
-    with OffscreenRenderer((320, 240)) as off:
-        sv = SceneView(layout, off.renderer, mesh_loader=load_ref, subscribe=False)
-        sv.set_results(results)
-        try:
-            for cell in results["cells"]:
-                steps = step_hands(cell)
-                assert len(steps) > 10
-                for i, hands in enumerate(steps):
-                    drawn.clear()
-                    sv.show_hands("knob_speed", cell["manikin"], hands, cell["status"])
-                    pts = vtk_to_numpy(drawn[0]["hand"].GetMapper().GetInput().GetPoints()
-                                       .GetData())
-                    gap = np.linalg.norm(pts - np.asarray(hands[0]["grasp_mm"]) / 1000.0,
-                                         axis=1).min()
-                    assert gap <= radius + 0.020, (cell["manikin"], i, gap)
-        finally:
-            drawn.clear()
-            sv.close()
+    spy = _HandSpy(monkeypatch)
+    with _shown(layout, results) as sv:
+        for cell in results["cells"]:
+            steps = step_hands(cell)
+            assert len(steps) > 10
+            for i, hands in enumerate(steps):
+                gap = spy.gap(lambda h=hands, c=cell: sv.show_hands(
+                    "knob_speed", c["manikin"], h, c["status"]), hands[0]["grasp_mm"])
+                assert gap <= radius + 0.020, (cell["manikin"], i, gap)
 
 
 def test_an_arm_in_a_part_is_drawn_red_where_it_hits_and_the_part_see_through(

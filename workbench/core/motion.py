@@ -13,7 +13,7 @@ the hand locked on the moving control, the elbow swivel the engine's), and keeps
 continuous: a step whose posture would jump from the step before (the elbow swung across,
 the forearm flipped) takes instead the posture on the step's swivel family nearest the last
 one. A pinched knob's hand may roll on its pinch, about the line between its pads, where
-that keeps a joint off its limits (:data:`ROLL_STEPS_DEG`). Where the next step would still
+that keeps a joint off its limits (``core.pinch_roll``). Where the next step would still
 put a joint at its limit, a person turning a knob lets go and takes it again, and so does
 the motion (``regrasp``): the most natural grasp of the control as it is turned then, from
 which the turn goes on. A push or a pull cannot be re-grasped.
@@ -44,8 +44,8 @@ from workbench.core.checks import (
     joint_limit_bands,
     joint_limit_severity,
 )
-from workbench.core.hand_freedom import SPIN
 from workbench.core.kinematics import forward_many
+from workbench.core.pinch_roll import ROLL_STEPS_DEG, pinch_spin, roll_room, rolled_hand
 from workbench.core.posture import (
     Solution,
     Target,
@@ -55,7 +55,7 @@ from workbench.core.posture import (
 )
 from workbench.core.swivel_steps import NOT_A_CANDIDATE, swivel_steps
 from workbench.core.task_path import TaskPath
-from workbench.core.transforms import rotation_about, rotation_angle
+from workbench.core.transforms import rotation_angle
 
 __all__ = [
     "JUMP_DEG",
@@ -212,8 +212,8 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
     start, wound_deg = (start, 0.0) if taken is None else taken
     n = len(path)
     h2g = arm.hand2grasp if start.hand2grasp is None else start.hand2grasp
-    spin = _pinch_spin(target) if path.round else None
-    room = _roll_room(start, spin, resting)
+    spin = pinch_spin(target) if path.round else None
+    room = roll_room(start, spin, resting)
     rolled, most_rolled = 0.0, 0.0
     held = _hand_frame(start, arm)  # the hand frame at progress 0, shoulder frame
     q = np.empty((n, 7))
@@ -270,7 +270,7 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
                     regrasps.append(i)
                     h2g = arm.hand2grasp if fresh.hand2grasp is None else fresh.hand2grasp
                     held = fresh_held
-                    room, rolled = _roll_room(fresh, spin, taken_afresh), 0.0
+                    room, rolled = roll_room(fresh, spin, taken_afresh), 0.0
                     target[i] = _grasps(held, path.motions[i:i + 1], world2shoulder,
                                         arm.hand2grasp)[0]
                     step = (fresh.q, fresh_severity, float(fresh.swivel_deg), fresh_hits)
@@ -290,55 +290,20 @@ def follow(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.ndarray
                   target=target, wound_deg=wound_deg, rolled_deg=math.degrees(most_rolled))
 
 
-#: How far a pinched knob's hand may roll on its pinch from one step to the next, as tried
-#: (deg): the pads stay on the knob, the hand turns about the line between them (a
-#: two-finger pinch holds no torque about that line), within the grasp's freedom to tilt
-#: about it (``grasps.GRASP_FREEDOM``'s spin). An ENGINEERING CHOICE: the smallest roll
-#: that serves, in 10 deg steps up to the step limit of the joints.
-ROLL_STEPS_DEG = (10.0, -10.0, 20.0, -20.0)
-
-
-def _pinch_spin(target: Target | None) -> float | None:
-    """How far (rad) the grasp's freedom lets the hand turn about its grasp x-axis either
-    way, where that is a pinch line it may roll about: a bounded ``spin`` (a pinched
-    knob's); None for a free spin (a handle's, about its own axis, the turn's) or none."""
-    spin = None if target is None or target.freedom is None else target.freedom.spin
-    if spin is None or spin[1] - spin[0] >= 2.0 * math.pi - 1e-9:
-        return None
-    return max(abs(spin[0]), abs(spin[1]))
-
-
-def _roll_room(sol: Solution, spin: float | None, before: Solution
-               ) -> tuple[float, float] | None:
-    """How far (rad) the hand holding ``sol`` may roll on its pinch, ``(low, high)``: what
-    the pinch's ``spin`` freedom (:func:`_pinch_spin`) leaves either side of the posture's
-    own turn about the pinch line (a roll adds to it: the freedom's ``Rx(spin)`` is the
-    grasp frame's last turn). A grasp wound round the knob (``sol`` solved exactly, with no
-    freedom's parameters) keeps the turn about the pinch line of the grasp it was wound
-    from, ``before``. None where there is no such freedom."""
-    theta = sol.freedom_theta if sol.freedom_theta is not None else before.freedom_theta
-    if spin is None or theta is None:
-        return None
-    own = float(theta[SPIN])
-    return (-spin - own, spin - own)
-
-
 def _rolled_step(arm: Arm, path: TaskPath, i: int, held: np.ndarray, h2g: np.ndarray,
                  previous: np.ndarray, swivel_deg: float, settings: Settings,
                  obstacles: Obstacles | None, collided: bool, rolled: float,
                  room: tuple[float, float], world2shoulder: np.ndarray):
     """Step ``i`` with the hand rolled on its pinch (about its grasp x-axis, through the
-    grasp point) by the smallest of :data:`ROLL_STEPS_DEG` that takes the step off the
-    joints' near-limit bands and out of the product, the whole roll from the start
+    grasp point) by the smallest of ``pinch_roll.ROLL_STEPS_DEG`` that takes the step off
+    the joints' near-limit bands and out of the product, the whole roll from the start
     (``rolled`` already, rad) within ``room``: ``(step, the rolled hand frame at progress
     0, rolled, the step's grasp frame)``, or None (the least bad if none is clear)."""
     best = None
     for r in np.radians(ROLL_STEPS_DEG):
         if not room[0] <= rolled + r <= room[1]:
             continue
-        turn = np.eye(4)
-        turn[:3, :3] = rotation_about(np.array([1.0, 0.0, 0.0]), float(r))
-        held_r = held @ h2g @ turn @ np.linalg.inv(h2g)
+        held_r = rolled_hand(held, h2g, float(r))
         grasp = _grasps(held_r, path.motions[i:i + 1], world2shoulder, arm.hand2grasp)[0]
         step = _continuous_step(arm, grasp, previous, swivel_deg, settings, obstacles, i,
                                 checks=1 if collided else _CLEAR_CHECKS)
