@@ -427,12 +427,13 @@ def load_mesh(
 
     # The same bytes read with the same options before: as they were read (io.mesh_store).
     folder = mesh_store.cache_dir()
+    stamp = _stamp(path)  # before the hash: a file changed while it is read is not kept
     entry = None if folder is None else mesh_store.Entry(folder, file_sha256(path), path.name,
                                                          units, split)
     reading = None if entry is None else entry.get()
     if reading is None:
         reading = _read(path, suffix, units, split, cad, timeout_s, memory_limit_mb)
-        if entry is not None and file_sha256(path) == entry.file_sha256:  # unchanged since
+        if entry is not None and _stamp(path) == stamp:
             entry.put(reading)
     parts = [MeshPart(*p) for p in reading.parts]
     report = list(reading.report)
@@ -448,6 +449,15 @@ def load_mesh(
             + " m)"
         )
     return LoadedMesh(path=path, units=reading.units, parts=tuple(parts), report=tuple(report))
+
+
+def _stamp(path: pathlib.Path) -> tuple[int, int] | None:
+    """The file's size and modification time (ns), to tell whether it changed."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return st.st_size, st.st_mtime_ns
 
 
 def _read(path: pathlib.Path, suffix: str, units: str | None, split: str,
