@@ -233,7 +233,7 @@ def test_live_cell_equals_the_full_analysis(panel):
     live = LiveCell(layout, "knob_speed", "50M", geometry)
     seen = set()
     for t in TRANSLATIONS:
-        cell = live.update(t)
+        cell = live.update(t).to_dict()
         ref, moved = full_cell(layout, "knob_speed", "50M", t)
         assert cell == ref, t
         assert live.point == moved.point("knob_speed")
@@ -251,7 +251,7 @@ def test_live_cell_either_hand_and_without_collisions(panel):
     live = LiveCell(layout, "knob_high", "5F", None)
     for t in ([0.0, 0.0, 0.0], [0.0, 0.0, -0.5], [-0.4, 0.0, -0.3]):
         ref, _ = full_cell(layout, "knob_high", "5F", t, collisions=False)
-        assert live.update(t) == ref
+        assert live.update(t).to_dict() == ref
 
 
 def test_live_cell_shared_world_is_put_back(panel):
@@ -260,7 +260,7 @@ def test_live_cell_shared_world_is_put_back(panel):
     with LiveCell(layout, "knob_guarded", "95M", world) as live:
         for t in ([0.0, 0.0, 0.0], [0.05, 0.0, 0.1], [0.0, 0.0, -0.2]):
             ref, _ = full_cell(layout, "knob_guarded", "95M", t)
-            assert live.update(t) == ref
+            assert live.update(t).to_dict() == ref
         assert not np.array_equal(world.part_transform("knob_guarded"), np.eye(4))
         part, points = live.moved()
         assert part.id == "knob_guarded" and [p.id for p in points] == ["knob_guarded"]
@@ -274,11 +274,13 @@ def test_live_cell_shared_world_is_put_back(panel):
 def test_live_cell_budget_says_so(panel):
     layout, geometry = panel
     live = LiveCell(layout, "knob_speed", "50M", geometry, max_checks=0)
-    cell = live.update([0.0, 0.1, 0.0])  # into the cabinet: colliding, still reached
+    # into the cabinet: colliding, still reached
+    cell = live.update([0.0, 0.1, 0.0]).to_dict()
     collision = next(f for f in cell["hands"][0]["findings"] if f["code"] == "collision")
     assert collision["severity"] == "problem"
     assert "live drag's search budget" in collision["reason"]
     exact = LiveCell(layout, "knob_speed", "50M", geometry).update([0.0, 0.1, 0.0])
+    exact = exact.to_dict()
     assert "live drag" not in exact["reason"]
 
 
@@ -301,7 +303,7 @@ def test_live_cell_can_move_the_point_alone(panel):
     layout, geometry = panel
     live = LiveCell(layout, "knob_speed", "50M", geometry, move_part=False)
     t = [0.0, 0.0, 0.05]
-    cell = live.update(t)
+    cell = live.update(t).to_dict()
     part, points = live.moved()
     assert part is None and [p.id for p in points] == ["knob_speed"]
     assert live.part == layout.part("knob_speed")

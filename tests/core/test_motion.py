@@ -463,9 +463,10 @@ def test_a_live_drag_follows_the_task_unless_told_to_leave_it_to_the_analysis():
     layout = Layout(name="rig", parts=[], points=[point],
                     manikins=[m for m in default_manikins() if m.id == "50M"])
     full = analyze(layout).to_dict()["cells"][0]
-    live = LiveCell(layout, "knob", "50M").update([0.0, 0.0, 0.0])
+    live = LiveCell(layout, "knob", "50M").update([0.0, 0.0, 0.0]).to_dict()
     assert live == full  # exactly as the analysis: the task followed
     quick = LiveCell(layout, "knob", "50M", follow_tasks=False).update([0.0, 0.0, 0.0])
+    quick = quick.to_dict()
     assert all(f["code"] != "task" for h in quick["hands"] for f in h["findings"])
     assert quick["hands"][0]["motion"] is None
 

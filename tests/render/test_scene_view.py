@@ -14,6 +14,8 @@ from helpers import hue_mask, is_arm_blue, load_ref, near
 from vtkmodules.vtkRenderingCore import vtkRenderer
 
 from workbench.core import anthropometry as anthro
+from workbench.core.analysis import analyze
+from workbench.core.hand_pose import HandPose
 from workbench.core.primitives import Box, PushPoint
 from workbench.core.scene import InteractionPoint, ManikinPlacement, MeshRef, Part
 from workbench.render import colours
@@ -179,7 +181,7 @@ def test_a_dragged_points_posture_keeps_the_persons_actors_until_the_person_chan
         people = sv.group("people")
         assert people
         sv.show_posture("near", "50M")
-        cell = sv.cell("near", "50M")
+        cell = analyze(layout, None, points=["near"]).cell("near", "50M")  # typed, as a drag's
         body = set(sv.group("posture")) - set(people)
         for _ in range(2):
             old = layout.point("near")
@@ -502,6 +504,45 @@ def test_the_drawn_fingers_curl_as_the_posture_chose_and_reach_the_knob(monkeypa
             assert gap <= radius + 0.020, (cell["point"], cell["manikin"], gap)
 
 
+def test_a_dragged_cell_is_drawn_as_its_results_file_draws_it(analysed_layout, monkeypatch):
+    """A drag's cell reaches the view typed (metres and radians, not rounded), an analysis
+    read back as the results file's millimetres: the arm, the hand and the fingers drawn
+    from either are the same, to what the file's 0.1 mm and 0.01 deg can move them (the
+    hand's axes by up to 7 x 0.005 deg of rounded joint angles, 0.6 mrad)."""
+    from workbench.render import actors
+
+    layout, _ = analysed_layout
+    result = analyze(layout, None, points=["near", "far"])
+    drawn = []
+    real = actors.arm_actors
+    monkeypatch.setattr(actors, "arm_actors", lambda *a, **k: drawn.append((a, k)) or real(
+        *a, **k))
+    try:
+        with scene(layout, subscribe=True) as sv:
+            sv.set_results(result.to_dict())
+            for cell in result.cells:
+                drawn.clear()
+                sv.show_posture(cell.point, cell.manikin)
+                sv.results.set_live_cell(cell.point, cell)  # as a drag gives it
+                sv.show_posture(cell.point, cell.manikin)
+                sv.results.set_live_cell(cell.point, None)
+                (read, read_kw), (live, live_kw) = drawn
+                for a, b in zip(read[:2], live[:2], strict=True):  # the elbow, the wrist
+                    np.testing.assert_allclose(a, b, rtol=0, atol=1e-4)
+                np.testing.assert_allclose(read[2][:3, 3], live[2][:3, 3], rtol=0, atol=1e-4)
+                np.testing.assert_allclose(read[3], live[3], rtol=0, atol=1e-4)
+                hand, live_hand = read_kw["hand_frame"], live_kw["hand_frame"]
+                np.testing.assert_allclose(hand[:3, :3], live_hand[:3, :3], rtol=0, atol=1e-3)
+                np.testing.assert_allclose(hand[:3, 3], live_hand[:3, 3], rtol=0, atol=1e-4)
+                np.testing.assert_allclose(read[2][:3, :3], live[2][:3, :3], rtol=0,
+                                           atol=1e-5)  # the grasp's axes: to 6 decimals
+                assert read_kw["finger_curl_deg"] == pytest.approx(
+                    live_kw["finger_curl_deg"], abs=0.1)
+                assert read_kw["grasp_mode"] == live_kw["grasp_mode"] is not None
+    finally:
+        drawn.clear()  # no actor outlives the view
+
+
 def test_every_step_of_a_turn_draws_the_fingers_on_the_knob(monkeypatch):
     """A turn's video and its player draw each step's hand (``core.results.step_hands``):
     the hand turns with the knob (and rolls on its pinch), and its fingers must stay on the
@@ -518,7 +559,8 @@ def test_every_step_of_a_turn_draws_the_fingers_on_the_knob(monkeypatch):
             steps = step_hands(cell)
             assert len(steps) > 10
             for i, hands in enumerate(steps):
-                gap = spy.gap(lambda h=hands, c=cell: sv.show_hands(
+                poses = [HandPose.of_dict(h) for h in hands]
+                gap = spy.gap(lambda h=poses, c=cell: sv.show_hands(
                     "knob_speed", c["manikin"], h, c["status"]), hands[0]["grasp_mm"])
                 assert gap <= radius + 0.020, (cell["manikin"], i, gap)
 
@@ -546,7 +588,7 @@ def test_an_arm_in_a_part_is_drawn_red_where_it_hits_and_the_part_see_through(
         before = [a.GetProperty().GetOpacity() for a in panel]
         knob_before = [a.GetProperty().GetOpacity() for a in knob]
         sv.set_results(results)
-        sv.show_hands("near", "50M", [hand], "problem")
+        sv.show_hands("near", "50M", [HandPose.of_dict(hand)], "problem")
         arm = drawn[-1]
         red = colours.SEVERITY_RGB["problem"]
         assert np.allclose(arm["forearm"].GetProperty().GetColor(), red)

@@ -105,3 +105,36 @@ def test_a_control_dragged_off_the_screen_brings_the_camera_after_it(drag, qtbot
     w, h = vp.render_window.GetSize()
     assert 0 <= x <= w and 0 <= y <= h, (x, y, w, h)
     assert camera.GetPosition() != before
+
+
+def test_a_drags_cell_stays_typed_the_files_figures_made_only_for_the_details(
+        drag, qtbot, monkeypatch):
+    """Issue 12: the results travel in metres and radians; the results file's rounded
+    dictionary is made only where it is shown. The mouse moves draw the arm, colour the
+    marker and write the status line from the engine's cell; the details panel, refreshed at
+    most ten times a second, and the release ask for the dictionary."""
+    from workbench.core.results import CellResult
+    from workbench.ui import drag as drag_module
+
+    made = []
+    real = CellResult.to_dict
+    monkeypatch.setattr(CellResult, "to_dict", lambda self: made.append(self) or real(self))
+    monkeypatch.setattr(drag_module, "DRAG_PANEL_INTERVAL_S", 1e9)  # no refresh while moving
+    drag.begin("knob_speed")
+    drawn = []
+    real_show = drag.viewport.scene.show_hands
+    monkeypatch.setattr(drag.viewport.scene, "show_hands",
+                        lambda p, m, hands, status: drawn.append(hands) or real_show(
+                            p, m, hands, status))
+    for move in MOVES_M:
+        drag.update("knob_speed", move)
+        assert drag.results.is_live("knob_speed", "50M")
+    assert made == [], "no results dictionary at a mouse move"
+    assert len(drawn) == len(MOVES_M) and all(len(h) == 1 for h in drawn)
+    knob = np.asarray(drag.layout.point("knob_speed").primitive.centre)
+    assert np.linalg.norm(drawn[-1][0].grasp - knob) < 0.05  # the arm at the moved knob
+    assert drag.messages.current_status().startswith("moving ")
+    with qtbot.waitSignal(drag.finished):
+        drag.end("knob_speed", MOVES_M[-1])
+    assert len(made) == 1  # the details at the release: the file's figures, once
+    assert drag.details.cell["point"] == "knob_speed"

@@ -4,8 +4,10 @@ a drag, and the throttle of redraws."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from gui_helpers import OPERATION_PANEL
 
+from workbench.core.results import CellResult, UnsolvedHand
 from workbench.core.results_model import ResultsModel
 from workbench.core.scene import moved_control
 from workbench.io.geometry import load_layout_geometry
@@ -59,12 +61,20 @@ def test_a_live_cell_is_current_until_the_results_come(qapp, results):
     layout, state = _state(results)
     _move(layout, "knob_speed", [0.0, 0.0, 0.5])
     assert state.status("knob_speed", "5F") is None  # stale
-    live = dict(state.cell("knob_speed", "5F"), status="problem")
+    live = CellResult("knob_speed", "5F", (UnsolvedHand("the grasp does not fit"),), (),
+                      "right", "the point names the right hand")  # a drag's, typed
     state.set_live_cell("knob_speed", live)
     assert state.status("knob_speed", "5F") == "problem"
+    assert state.reason("knob_speed", "5F") == live.reason
+    assert state.cell("knob_speed", "5F") == live.to_dict()  # the file's form, on asking
+    assert state.poses("knob_speed", "5F") == []  # a hand not solved has no posture
     assert state.status("knob_speed", "50M") is None
+    with pytest.raises(TypeError, match="CellResult"):
+        state.set_live_cell("knob_speed", live.to_dict())
     state.set_results(results)
-    assert state.cell("knob_speed", "5F") is not live
+    assert not state.is_live("knob_speed", "5F")
+    assert state.cell("knob_speed", "5F") == next(
+        c for c in results["cells"] if (c["point"], c["manikin"]) == ("knob_speed", "5F"))
 
 
 def test_the_3d_view_and_the_panels_agree_on_what_a_moved_part_made_stale(make_window,

@@ -14,8 +14,9 @@ does:
 
 Each :meth:`LiveCell.update` then solves the point's targets (the seed paper's stages 1-3 in
 closed form, stage 4 where they do not reach), judges reach, joint limits, RULA and
-collisions, and returns the cell dict *exactly* as ``analyze(moved layout).to_dict()`` would
-give it: the same code (:mod:`workbench.core.cell`: ``candidates``, ``solve_one``,
+collisions, and returns the cell *exactly* as ``analyze(moved layout)`` would give it, typed
+(metres and radians: the results file's dictionary is made only by a view that shows it,
+``core.results_model``): the same code (:mod:`workbench.core.cell`: ``candidates``, ``solve_one``,
 ``judge``, ``cell_result``) does the work, only the set-up is shared.
 
 Pure: numpy, fcl; no Qt, no VTK. Not thread-safe: one LiveCell per drag, used from one
@@ -31,6 +32,7 @@ from workbench.core.cell import candidates, cell_result, hand_sides, judge, solv
 from workbench.core.checks import DEFAULT_SETTINGS, Settings
 from workbench.core.collision import ArmVolumes, CollisionWorld
 from workbench.core.placement import check_placement, own_body
+from workbench.core.results import CellResult
 from workbench.core.scene import (
     InteractionPoint,
     Layout,
@@ -133,7 +135,7 @@ class LiveCell:
         self._part: Part | None = None  # made on demand (the drag does not need it)
 
     # -- the drag ---------------------------------------------------------------------------
-    def update(self, translation_m) -> dict:
+    def update(self, translation_m) -> CellResult:
         """The cell for the point (and its part) translated by ``translation_m`` from where
         they were at the start of the drag (not from the previous update).
 
@@ -144,9 +146,9 @@ class LiveCell:
 
         Returns
         -------
-        dict
-            The cell dict of ``docs/results-format.md``, as
-            ``analyze(moved_layout).to_dict()["cells"][i]`` gives it.
+        CellResult
+            The cell, as ``analyze(moved_layout).cells[i]`` gives it (its ``to_dict()`` is
+            the results file's cell); metres and radians, not rounded.
 
         Raises
         ------
@@ -168,7 +170,7 @@ class LiveCell:
         return check_placement(self._manikin, self._world, self._settings, self._floor_z,
                                self._names).cell_findings
 
-    def _evaluate(self, point: InteractionPoint) -> dict:
+    def _evaluate(self, point: InteractionPoint) -> CellResult:
         m, mi, settings = self._manikin, self._mi, self._settings
         hands, unsolved = [], {}
         world = None if self._world is None else self._world.joined(self._own)
@@ -183,7 +185,7 @@ class LiveCell:
                                 settings, max_checks=self._max_checks,
                                 follow_task=self._follow_tasks, names=self._names,
                                 tagged=self._tagged))
-        return cell_result(point, m, hands, unsolved, mi, 0, self._placement).to_dict()
+        return cell_result(point, m, hands, unsolved, mi, 0, self._placement)
 
     # -- what the drag has moved ------------------------------------------------------------
     @property

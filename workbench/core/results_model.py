@@ -10,6 +10,10 @@ scene tree, the details panel, the 3D view and the reports all ask it "what does
 say, and is it still true?", so they never disagree; a drag's live cell is set here once and
 every view hears of it through :attr:`ResultsModel.changed`.
 
+A drag's cell stays as the engine made it (``core.results.CellResult``, metres and radians):
+its status, reason and postures are read from it (:meth:`ResultsModel.poses`), and the
+results file's dictionary of it is made only for a view that shows that (the details), once.
+
 Pure: psygnal, numpy; no Qt, no VTK.
 """
 
@@ -22,11 +26,28 @@ from psygnal import Signal
 
 from workbench.core.body import floor_height
 from workbench.core.checks import SEVERITIES, worst_status
+from workbench.core.hand_pose import HandPose, cell_poses
 from workbench.core.placement import body_extent, placed_body
-from workbench.core.results import AFFECTED_WITHIN_M, ArmSamples
+from workbench.core.results import AFFECTED_WITHIN_M, ArmSamples, CellResult, HandResult
 from workbench.core.scene import Layout, Part, connect_all, default_manikins, disconnect_all
 
 __all__ = ["ResultsModel"]
+
+
+class _Live:
+    """A drag's cell: typed, as ``core.live.LiveCell`` made it; the results file's dictionary
+    of it made the first time a view asks for it."""
+
+    __slots__ = ("_dict", "cell")
+
+    def __init__(self, cell: CellResult) -> None:
+        self.cell = cell
+        self._dict: dict | None = None
+
+    def as_dict(self) -> dict:
+        if self._dict is None:
+            self._dict = self.cell.to_dict()
+        return self._dict
 
 
 class ResultsModel:
@@ -55,7 +76,7 @@ class ResultsModel:
         self._cells: dict[tuple[str, str], dict] = {}
         self._stale_points: set[str] = set()
         self._stale_manikins: set[str] = set()
-        self._live: dict[str, dict] = {}  # point id -> a cell computed during a drag
+        self._live: dict[str, _Live] = {}  # point id -> the cell computed during a drag
         self._colour_manikin: str | None = None  # whose status the markers show; None: worst
         self._connections: list[tuple] = []
         self._connect()
@@ -253,9 +274,9 @@ class ResultsModel:
     def cell(self, point_id: str, manikin_id: str) -> dict | None:
         """The results cell (stale or not), or None when the results have none; the live
         cell of a point being dragged (:meth:`set_live_cell`) comes first."""
-        live = self._live.get(point_id)
-        if live is not None and live.get("manikin") == manikin_id:
-            return live
+        live = self._live_of(point_id, manikin_id)
+        if live is not None:
+            return live.as_dict()
         return self._cells.get((point_id, manikin_id))
 
     def current_cell(self, point_id: str, manikin_id: str) -> dict | None:
@@ -263,24 +284,62 @@ class ResultsModel:
         return None if self.is_stale(point_id, manikin_id) else self.cell(point_id,
                                                                           manikin_id)
 
-    def is_live(self, point_id: str, manikin_id: str) -> bool:
-        live = self._live.get(point_id)
-        return live is not None and live.get("manikin") == manikin_id
+    def has_cell(self, point_id: str, manikin_id: str) -> bool:
+        """Whether the results (or a drag) have this cell, stale or not."""
+        return self.is_live(point_id, manikin_id) or (point_id, manikin_id) in self._cells
 
-    def set_live_cell(self, point_id: str, cell: dict | None) -> None:
+    def _live_of(self, point_id: str, manikin_id: str) -> _Live | None:
+        live = self._live.get(point_id)
+        return live if live is not None and live.cell.manikin == manikin_id else None
+
+    def is_live(self, point_id: str, manikin_id: str) -> bool:
+        return self._live_of(point_id, manikin_id) is not None
+
+    def set_live_cell(self, point_id: str, cell: CellResult | None) -> None:
         """A cell computed during a drag (``core.live.LiveCell``), shown as current for its
         point and manikin until the drag ends (``None``) or results arrive."""
         if cell is None:
             if self._live.pop(point_id, None) is None:
                 return
+        elif not isinstance(cell, CellResult):
+            raise TypeError(f"a live cell is a CellResult, not {type(cell).__name__}")
         else:
-            self._live[point_id] = cell
+            self._live[point_id] = _Live(cell)
         self.changed.emit()
 
     def status(self, point_id: str, manikin_id: str) -> str | None:
         """``"ok"``, ``"warning"`` or ``"problem"``; None when there is no current result."""
+        live = self._live_of(point_id, manikin_id)
+        if live is not None:
+            return live.cell.status
         cell = self.current_cell(point_id, manikin_id)
         return None if cell is None else cell.get("status")
+
+    def reason(self, point_id: str, manikin_id: str) -> str | None:
+        """The cell's verdict in words (stale or not), or None when there is no cell."""
+        live = self._live_of(point_id, manikin_id)
+        if live is not None:
+            return live.cell.reason
+        cell = self._cells.get((point_id, manikin_id))
+        return None if cell is None else cell.get("reason", "")
+
+    def poses(self, point_id: str, manikin_id: str, side: str | None = None
+              ) -> list[HandPose] | None:
+        """The postures of the cell as it is still true (each hand that has one, or only
+        ``side``'s): a drag's from the engine's own figures, others from the results file;
+        None when there is no current cell.
+
+        Raises
+        ------
+        KeyError, ValueError
+            If a results file's hand has a posture that cannot be read.
+        """
+        live = self._live_of(point_id, manikin_id)
+        if live is not None:
+            return [HandPose.of_result(h) for h in live.cell.hands
+                    if isinstance(h, HandResult) and (side is None or h.hand == side)]
+        cell = self.current_cell(point_id, manikin_id)
+        return None if cell is None else cell_poses(cell, side)
 
     def worst(self, point_id: str) -> str | None:
         """The point's worst status over the manikins; None when any of them is unknown
@@ -288,7 +347,7 @@ class ResultsModel:
         shows its live cell's status: the one posture computed as it is now."""
         live = self._live.get(point_id)
         if live is not None:
-            return live.get("status")
+            return live.cell.status
         statuses = [self.status(point_id, m) for m in self.manikin_ids]
         if not statuses or any(s is None for s in statuses):
             return None

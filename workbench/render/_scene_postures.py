@@ -14,7 +14,8 @@ from vtkmodules.vtkRenderingCore import (
 )
 
 from workbench.core import grasps
-from workbench.core.arm import JOINT_NAMES, Arm
+from workbench.core.arm import Arm
+from workbench.core.hand_pose import HandPose
 from workbench.core.kinematics import forward
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
 from workbench.core.scene import (
@@ -29,10 +30,6 @@ def _arm_for(anthropometry, side: str, mode: str, size_m: float) -> Arm:
     """The arm a posture is drawn with (its hand frame), made once per manikin and grasp:
     a drag redraws the posture at every mouse move."""
     return Arm.from_anthropometry(anthropometry, side, mode, size_m)
-
-
-def _mm_to_m(v) -> np.ndarray | None:
-    return None if v is None else np.asarray(v, dtype=float) / 1000.0
 
 
 def marker_anchor(primitive) -> tuple[np.ndarray, float]:
@@ -66,13 +63,6 @@ log = logging.getLogger(__name__)
 
 #: The arm's collision segments as the clearance names them, and its actors' keys.
 _SEGMENT_ACTORS = {"upper arm": "upper_arm", "forearm": "forearm", "hand": "hand"}
-
-
-def _segments_hitting(hand: dict) -> set[str]:
-    """The arm's actors whose segment goes into a part (the hand's clearance's hits)."""
-    hits = ((hand.get("clearance") or {}).get("hits")) or []
-    return {_SEGMENT_ACTORS[h["segment"]] for h in hits
-            if isinstance(h, dict) and h.get("segment") in _SEGMENT_ACTORS}
 
 
 def _curl_of(hand_frame: np.ndarray, arm: Arm, grasp_axes) -> tuple[np.ndarray, float]:
@@ -181,22 +171,20 @@ class ScenePostures:
         KeyError
             If the layout has no such point or manikin, or the results no such cell.
         """
-        cell = self.cell(point_id, manikin_id)
-        if cell is None:
+        hands = self.results.poses(point_id, manikin_id, side)
+        if hands is None:
             raise KeyError(f"no (current) results for point {point_id!r} and manikin "
                            f"{manikin_id!r}: call set_results first")
-        hands = [h for h in cell.get("hands", []) if "elbow_mm" in h]
-        if side is not None:
-            hands = [h for h in hands if h["hand"] == side]
-        self.show_hands(point_id, manikin_id, hands, cell.get("status"))
+        self.show_hands(point_id, manikin_id, hands, self.results.status(point_id,
+                                                                         manikin_id))
         self._posture = (point_id, manikin_id, side)
 
-    def show_hands(self, point_id: str, manikin_id: str, hands: list[dict],
+    def show_hands(self, point_id: str, manikin_id: str, hands: list[HandPose],
                    status: str | None) -> None:
-        """Draw arms given as results hand dicts (``shoulder_mm``, ``elbow_mm``, ``wrist_mm``,
-        ``grasp_mm``, ``q_deg``, ``hand``): a cell's posture, one stage of the algorithm
-        (``core.stages.stage_postures``) or a live posture during a drag. Replaces any
-        posture shown; the colour of an out-of-reach line follows ``status``."""
+        """Draw arms (``core.hand_pose.HandPose``): a cell's posture, a live posture during
+        a drag, one step of a task's motion or one stage of the algorithm
+        (``HandPose.of_dict`` of ``core.stages.stage_postures``' hands). Replaces any posture
+        shown; the colour of an out-of-reach line follows ``status``."""
         point = self.layout.point(point_id)
         manikin = self.results.manikin(manikin_id)  # the layout's, or the default family
         self._posture = (point_id, manikin_id, None)
@@ -207,21 +195,19 @@ class ScenePostures:
             arm_props, arm_pts = self._arm_props(point, manikin, h, status)
             props += arm_props
             pts += arm_pts
-        used = {h["hand"] for h in hands}
+        used = {h.hand for h in hands}
         placement = ((self.results.results or {}).get("placements") or {}).get(manikin_id)
         body_props, floor = self._body_sketch(manikin, used, placement)
         props += [*body_props, floor]
         pts.append(manikin.shoulder2world("right")[:3, 3])
         pts.append(manikin.shoulder2world("left")[:3, 3])
         self._set_group(("posture",), props)
-        self._see_through({p for h in hands for p in ((h.get("clearance") or {})
-                                                       .get("parts_hit") or ())})
+        self._see_through({p for h in hands for p in h.parts_hit})
         self._posture_points = np.array(pts) if pts else None
         body = manikin.body2world()
         self._posture_meta = {
             "forward": body[:3, 1], "point": point_id, "manikin": manikin_id,
-            "arms": [(h["hand"], _mm_to_m(h["shoulder_mm"]), _mm_to_m(h["elbow_mm"]),
-                      _mm_to_m(h["wrist_mm"]), _mm_to_m(h["grasp_mm"])) for h in hands],
+            "arms": [(h.hand, h.shoulder, h.elbow, h.wrist, h.grasp) for h in hands],
             "lateral": {s: body[:3, 0] * (1.0 if s == "right" else -1.0)
                         for s in ("right", "left")},
             "body_polys": [p.GetMapper().GetInput() for p in body_props],
@@ -231,20 +217,18 @@ class ScenePostures:
                 manikin, placement, self.layout.manikins),
         }
 
-    def _arm_props(self, point: InteractionPoint, manikin: ManikinPlacement, hand: dict,
-                   status: str | None):
-        side = hand["hand"]
-        s = _mm_to_m(hand["shoulder_mm"])
-        e = _mm_to_m(hand["elbow_mm"])
-        w = _mm_to_m(hand["wrist_mm"])
-        g = _mm_to_m(hand["grasp_mm"])
+    def _arm_props(self, point: InteractionPoint, manikin: ManikinPlacement,
+                   hand: HandPose, status: str | None):
+        side = hand.hand
+        s, e, w, g = hand.shoulder, hand.elbow, hand.wrist, hand.grasp
         a = manikin.anthropometry
         try:
             hg = point.grasp(side)
             mode = hg.grasp_mode
             arm = _arm_for(a, side, mode, grasps.grasp_size_m(hg.primitive, mode))
-            q = np.radians([hand["q_deg"][n] for n in JOINT_NAMES])
-            frames = forward(arm, q)
+            if hand.q_rad is None:
+                raise KeyError("the results give no joint angles")
+            frames = forward(arm, hand.q_rad)
             s2w = manikin.shoulder2world(side)
             hand_frame = s2w @ frames.hand
             grasp_frame = s2w @ frames.grasp
@@ -253,8 +237,8 @@ class ScenePostures:
                      str(exc))
             mode, hand_frame = None, None
             grasp_frame = np.eye(4)
-            if "grasp_axes" in hand:
-                grasp_frame[:3, :3] = np.asarray(hand["grasp_axes"], dtype=float)
+            if hand.grasp_axes is not None:
+                grasp_frame[:3, :3] = hand.grasp_axes
         # Positions are the results' (authoritative); the frames give the orientations.
         grasp_frame = np.array(grasp_frame)
         grasp_frame[:3, 3] = g
@@ -262,19 +246,20 @@ class ScenePostures:
         if hand_frame is not None:
             hand_frame = np.array(hand_frame)
             hand_frame[:3, 3] = w
-            if mode is not None and "grasp_axes" in hand:
-                grasp_frame[:3, :3], curl = _curl_of(hand_frame, arm, hand["grasp_axes"])
+            if mode is not None and hand.grasp_axes is not None:
+                grasp_frame[:3, :3], curl = _curl_of(hand_frame, arm, hand.grasp_axes)
         scale = a.stature_m / 1.755  # the default radii are a 50th-percentile man's
         radii = tuple(r * scale for r in actors.ARM_RADII_M)
         parts = actors.arm_actors(e, w, grasp_frame, s, radii, hand_frame=hand_frame,
                                   side=side, hand_length_m=a.hand_length_m,
                                   hand_breadth_m=a.hand_breadth_m, grasp_mode=mode,
                                   finger_curl_deg=curl if mode is not None else 0.0)
-        for segment in _segments_hitting(hand):  # a collision shows where it is
-            parts[segment].GetProperty().SetColor(*colours.SEVERITY_RGB["problem"])
+        for segment in hand.segments_hit:  # a collision shows where it is
+            if segment in _SEGMENT_ACTORS:
+                parts[_SEGMENT_ACTORS[segment]].GetProperty().SetColor(
+                    *colours.SEVERITY_RGB["problem"])
         props: list[vtkProp] = list(parts.values())
-        shortfall = float(hand.get("shortfall_mm") or 0.0) / 1000.0
-        if shortfall > 0.002:
+        if hand.shortfall_m > 0.002:
             base, _ = marker_anchor(point.grasp(side).primitive if point.hand != "both"
                                     or side == "right" or point.left is None
                                     else point.left.primitive)

@@ -17,6 +17,7 @@ import numpy as np
 import vtkmodules.vtkRenderingFreeType  # noqa: F401
 from vtkmodules.vtkRenderingCore import vtkTextActor
 
+from workbench.core.hand_pose import HandPose
 from workbench.core.results import MotionError, motion_captions, step_hands
 from workbench.render import cameras
 from workbench.render.scene_view import SceneView
@@ -68,6 +69,7 @@ def motion_frames(layout, results: dict, point_id: str, manikin_id: str,
     """
     cell = _cell(results, point_id, manikin_id)
     steps = step_hands(cell)
+    poses = [[HandPose.of_dict(h) for h in hands] for hands in steps]
     captions = motion_captions(cell, layout.point(point_id).label or point_id)
     width, height = (int(v) for v in size)
     if close_up:
@@ -85,7 +87,7 @@ def motion_frames(layout, results: dict, point_id: str, manikin_id: str,
             view.set_results(results)
             view.highlight(point_id)
             # The camera framed once on every step's joints: the product stays still.
-            view.show_hands(point_id, manikin_id, [h for hs in steps for h in hs],
+            view.show_hands(point_id, manikin_id, [h for hs in poses for h in hs],
                             cell.get("status"))
             view.view("posture")
             camera = off.renderer.GetActiveCamera()
@@ -96,7 +98,7 @@ def motion_frames(layout, results: dict, point_id: str, manikin_id: str,
                 cameras.fit_camera(off.renderer, direction, camera.GetViewUp(),
                                    _close_up_bounds(steps))
                 near = (camera.GetPosition(), camera.GetFocalPoint(), camera.GetViewUp())
-            for i, (hands, text) in enumerate(zip(steps, captions, strict=True)):
+            for i, (hands, text) in enumerate(zip(poses, captions, strict=True)):
                 view.show_hands(point_id, manikin_id, hands, cell.get("status"))
                 caption.SetInput(text)
                 _set_camera(camera, whole)

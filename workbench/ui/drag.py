@@ -132,8 +132,8 @@ class DragController(QObject):
         edits.apply_changes(self.layout, changes)  # live, not undoable: end() pushes one
         self.results.set_live_cell(point_id, cell)
         if t0 - drag.details_at > DRAG_PANEL_INTERVAL_S:
-            drag.details_at = t0
-            self._show_details(drag, cell)
+            drag.details_at = t0  # the one view of the file's figures: made at most so often
+            self._show_details(drag, self.results.cell(point_id, drag.manikin_id))
         try:
             self.viewport.show_posture(point_id, drag.manikin_id, frame=False)
         except KeyError:
@@ -142,7 +142,7 @@ class DragController(QObject):
         d = translation * 1000.0
         self.messages.status(
             f"moving {drag.label}: {d[0]:+.0f}, {d[1]:+.0f}, {d[2]:+.0f} mm - "
-            f"{cell['status']}: {cell.get('reason', '')}")
+            f"{cell.status}: {cell.reason}")
 
     def end(self, point_id: str, translation_m) -> None:
         """The drag ended: the move becomes one undo step."""

@@ -191,28 +191,28 @@ class ResultsTableModel(QAbstractTableModel):
             return pid
         if role == MANIKIN_ID_ROLE:
             return mid
-        cell = self._state.cell(pid, mid)
-        stale = cell is not None and self._state.is_stale(pid, mid)
-        status = None if cell is None or stale else cell.get("status")
+        has = self._state.has_cell(pid, mid)  # typed: a drag's cell is not made a dict here
+        stale = has and self._state.is_stale(pid, mid)
+        status = self._state.status(pid, mid)
         if role == Qt.ItemDataRole.DisplayRole:
-            if cell is None:
+            if not has:
                 return _NO_RESULT_TEXT
             return _STALE_TEXT if stale else status
         if role == SEVERITY_RANK_ROLE:
-            if cell is None:
+            if not has:
                 return -1.0
             if stale:
                 return -0.5
             return float(colours.SEVERITY_ORDER.index(status)) if status in \
                 colours.SEVERITY_ORDER else -1.0
         if role == Qt.ItemDataRole.BackgroundRole:
-            return None if cell is None else severity_colour(status)
+            return None if not has else severity_colour(status)
         if role == Qt.ItemDataRole.ForegroundRole:
-            return None if cell is None else text_colour(severity_colour(status))
+            return None if not has else text_colour(severity_colour(status))
         if role == Qt.ItemDataRole.ToolTipRole:
-            if cell is None:
+            if not has:
                 return "not analysed yet: Analysis > Run"
-            reason = cell.get("reason", "")
+            reason = self._state.reason(pid, mid)
             if stale:
                 return f"changed since the analysis (run it again); it said: {reason}"
             return f"{status}: {reason}"

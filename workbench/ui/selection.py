@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 
-from workbench.core.results import MotionError, step_hands
+from workbench.core.hand_pose import HandPose, step_poses
 from workbench.core.results_model import ResultsModel
 from workbench.core.scene import Layout, ManikinPlacement
 from workbench.ui.details_panel import DetailsPanel
@@ -78,7 +78,8 @@ class SelectionController:
                 self.viewport.show_posture(point_id, manikin_id, frame=frame)
             else:
                 self.viewport.clear_posture()
-        except KeyError as exc:  # a manikin the layout does not have (default family)
+        except (KeyError, ValueError) as exc:  # a manikin the layout does not have (the
+            # default family), a posture the results do not give as three numbers
             self.messages.status(f"posture not shown: {exc}", 8000)
 
     def _on_results_changed(self) -> None:
@@ -217,10 +218,10 @@ class SelectionController:
             if index < 0 or cell is None:
                 scene.show_posture(point_id, manikin_id)
             else:
-                steps = step_hands(cell)
+                steps = step_poses(cell)
                 scene.show_hands(point_id, manikin_id, steps[min(index, len(steps) - 1)],
                                  cell.get("status"))
-        except (KeyError, MotionError) as exc:
+        except (KeyError, ValueError) as exc:  # MotionError is a ValueError
             self.messages.status(f"task step not shown: {exc}", 8000)
             return
         self.viewport.request_render()
@@ -239,9 +240,10 @@ class SelectionController:
                                    side if side in ("right", "left") else None)
             else:
                 cell = self.results.cell(point_id, manikin_id) or {}
-                scene.show_hands(point_id, manikin_id, [self.details.stages[index]],
+                scene.show_hands(point_id, manikin_id,
+                                 [HandPose.of_dict(self.details.stages[index])],
                                  cell.get("status"))
-        except (KeyError, IndexError) as exc:
+        except (KeyError, IndexError, ValueError) as exc:
             self.messages.status(f"stage not shown: {exc}", 8000)
             return
         self.viewport.request_render()
