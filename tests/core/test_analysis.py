@@ -415,3 +415,27 @@ def test_a_collision_free_postures_grasp_choice_is_its_own():
             assert hand.solution.grasp_choice["flipped"] == (hand.solution.flip_code != 0)
             checked += 1
     assert checked >= 3
+
+
+def test_a_forearm_over_the_consoles_desk_rests_on_it_but_not_on_a_control():
+    """The seated console's lights button on its slope: the forearm lies a few millimetres
+    over the desk as the finger presses, where a person rests it; that was a clearance
+    warning ("the forearm passes 4 mm from Console desk") an ergonomist would not sign. The
+    mode selector's forearm by the joystick keeps its warning: an arm on a control may move
+    it."""
+    layout = load_layout(SAMPLES / "seated_console.json")
+    result = analyze(layout, load_layout_geometry(layout), points=["button_1", "knob_mode"])
+    for manikin in ("50M", "95M"):
+        cell = result.cell("button_1", manikin)
+        hand = cell.hands[0]
+        assert cell.status == "ok", cell.reason
+        assert not hand.clearance.collides
+        assert any((r.segment, r.part) == ("forearm", "console_body") and r.gap_m < 0.010
+                   for r in hand.clearance.resting)
+        collision = next(f for f in hand.findings if f.code == "collision")
+        assert collision.severity == "ok" and "forearm may rest on Console desk" in \
+            collision.reason
+    selector = result.cell("knob_mode", "50M").hands[0]
+    collision = next(f for f in selector.findings if f.code == "collision")
+    assert collision.severity == "warning" and "Joystick" in collision.reason
+    assert not {r.part for r in selector.clearance.resting} & layout.control_part_ids

@@ -99,3 +99,55 @@ def test_the_fast_tests_name_the_first_segment_and_part_in_the_way():
     assert under.arm_hit(SHOULDER, ELBOW, WRIST, HAND, vol, palm=False) == ("forearm", "slab")
     # The grasped part is not in the palm's way.
     assert ahead.hand_hit(WRIST, HAND, vol, grasped_part="wall") is None
+
+
+# -- an arm resting on what is under it -------------------------------------------------------
+#: A desk under the forearm (which runs from y 0 to 0.28 m at z -0.30, radius 35 mm), 4 mm
+#: below it, from y 0.06 to 0.20 m: clear of the upper arm's round end at the elbow and of
+#: the palm (from y 0.28 on).
+DESK_GAP = 0.004
+DESK = box((0.3, 0.14, 0.02), (0.0, 0.13, -0.30 - 0.035 - DESK_GAP - 0.01))
+#: The desk's near top edge (y 0.06, z -0.339) from the upper arm's end sphere (the elbow,
+#: radius 40 mm), by hand: sqrt(0.06^2 + 0.039^2) - 0.04.
+UPPER_ARM_TO_EDGE = float(np.hypot(0.06, 0.035 + DESK_GAP) - 0.04)
+
+
+def test_a_forearm_over_a_desk_may_rest_on_it_with_no_clearance_warning():
+    """A forearm 4 mm over a desk is where it may rest, not a near miss: the least clearance
+    is what else is near (the desk's edge to the upper arm, 32 mm), the desk is named as
+    what the forearm may rest on."""
+    world = CollisionWorld({"desk": DESK}).with_controls(())
+    c = world.arm_clearance(SHOULDER, ELBOW, WRIST, HAND, VOL)
+    assert not c.collides
+    assert c.min_clearance_m == pytest.approx(UPPER_ARM_TO_EDGE, abs=1e-4)
+    assert c.segment == "upper arm"
+    (rest,) = c.resting
+    assert (rest.segment, rest.part) == ("forearm", "desk")
+    assert rest.gap_m == pytest.approx(DESK_GAP, abs=1e-4)
+    assert c.to_dict()["resting"] == [{"segment": "forearm", "part": "desk", "gap_mm": 4.0}]
+
+
+def test_an_arm_never_rests_on_a_control_a_wall_a_shelf_or_an_unknown_world():
+    def least(parts, controls=()):
+        world = CollisionWorld(parts)
+        world = world if controls is None else world.with_controls(controls)
+        c = world.arm_clearance(SHOULDER, ELBOW, WRIST, HAND, VOL)
+        assert not c.collides and not c.resting
+        return c.min_clearance_m, c.segment
+
+    four = pytest.approx(DESK_GAP, abs=1e-4)
+    assert least({"desk": DESK}, controls={"desk"}) == (four, "forearm")  # may move it
+    assert least({"desk": DESK}, controls=None) == (four, "forearm")  # controls not known
+    beside = box((0.02, 0.14, 0.2), (0.035 + DESK_GAP + 0.01, 0.13, -0.30))
+    assert least({"wall": beside}) == (four, "forearm")
+    above = box((0.3, 0.14, 0.02), (0.0, 0.13, -0.30 + 0.035 + DESK_GAP + 0.01))
+    assert least({"shelf": above}) == (four, "forearm")
+
+
+def test_an_arm_into_a_desk_still_hits_it():
+    into = box((0.3, 0.14, 0.02), (0.0, 0.13, -0.30 - 0.035 + 0.01 - 0.01))  # 10 mm into it
+    c = CollisionWorld({"desk": into}).with_controls(()).arm_clearance(
+        SHOULDER, ELBOW, WRIST, HAND, VOL)
+    assert c.collides and c.parts_hit == ("desk",)
+    forearm = next(h for h in c.hits if h.segment == "forearm")
+    assert forearm.depth_m == pytest.approx(0.01, abs=1e-4)

@@ -92,6 +92,8 @@ def analyze(layout: Layout, geometry: dict | None = None,
     points = _select_points(layout, points)
     if world is None:
         world = CollisionWorld(geometry) if geometry else None
+    if world is not None:  # an arm may rest on a desk, never on a control
+        world = world.with_controls(layout.control_part_ids)
     t_world = time.perf_counter() - t0
     # Where each manikin is, judged before any posture: a body inside the product makes
     # each of her postures moot, and every cell of hers says so.

@@ -206,6 +206,7 @@ def _collision_finding(c: Clearance, resolved: Resolved | None, natural: Natural
             reason += f"; {resolved.reason}"
         return Finding("collision", "problem", reason, figures)
     clear_mm = c.min_clearance_m * 1000.0
+    note = _resting_words(c, settings, names) + note
     if clear_mm < settings.clearance_warning_mm:
         return Finding("collision", "warning",
                        f"the {c.segment} passes {clear_mm:.0f} mm from "
@@ -214,6 +215,14 @@ def _collision_finding(c: Clearance, resolved: Resolved | None, natural: Natural
     near = (f"{clear_mm:.0f} mm from {part_names([c.nearest_part], names)}" if c.nearest_part
             else f"more than {clear_mm:.0f} mm")
     return Finding("collision", "ok", f"clear of the product ({near}){note}", figures)
+
+
+def _resting_words(c: Clearance, settings: Settings, names=None) -> str:
+    """The parts the arm lies on within the clearance-warning band (no warning: it may
+    rest there), for people: "; the forearm may rest on Console desk (4 mm over it)"."""
+    near = [r for r in c.resting if r.gap_m * 1000.0 < settings.clearance_warning_mm]
+    return "".join(f"; the {r.segment} may rest on {part_names([r.part], names)} "
+                   f"({r.gap_m * 1000.0:.0f} mm over it)" for r in near)
 
 
 def _describe(cand: Candidates, k: int) -> str:

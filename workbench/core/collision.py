@@ -31,6 +31,12 @@ __all__ = ["ArmVolumes", "Clearance", "CollisionWorld", "SegmentHit", "held_part
 _AXIS_RADIUS = 1e-5
 _DIST_REQUEST = dict(enable_nearest_points=False, gjk_solver_type=fcl.GJKSolverType.GST_INDEP)
 
+#: An upper arm or forearm near a part lies on it, and may rest there, where the part is
+#: under it: the line from the part's nearest point to the segment's axis within this of
+#: the vertical (a desk, a palm rest, a console's slope; not a wall or an edge beside the
+#: arm, nor a shelf above it). An ENGINEERING CHOICE (docs/sources.md): cos 45 deg.
+RESTING_COS = math.cos(math.radians(45.0))
+
 
 @dataclass(frozen=True)
 class ArmVolumes:
@@ -70,13 +76,26 @@ class SegmentHit:
 
 
 @dataclass(frozen=True)
+class Resting:
+    """An arm segment lying on a part under it, clear of it by ``gap_m``: where it may rest
+    (a forearm on a desk), no hazard to keep it from."""
+
+    segment: str
+    part: str
+    gap_m: float
+
+
+@dataclass(frozen=True)
 class Clearance:
-    """The arm's clearance to the product: the least distance, where, and what it hits."""
+    """The arm's clearance to the product: the least distance, where, and what it hits.
+    The parts an upper arm or forearm lies on (:class:`Resting`) are not in the least
+    distance: only going into them counts."""
 
     min_clearance_m: float  # negative: the deepest intrusion
     nearest_part: str | None
     segment: str | None
     hits: tuple[SegmentHit, ...] = field(default=())
+    resting: tuple[Resting, ...] = field(default=())
 
     @property
     def collides(self) -> bool:
@@ -96,6 +115,9 @@ class Clearance:
                       "depth_mm": None if math.isnan(h.depth_m)
                       else round(h.depth_m * 1000.0, 1),
                       **({"at_least": True} if h.through else {})} for h in self.hits],
+            **({"resting": [{"segment": r.segment, "part": r.part,
+                             "gap_mm": round(r.gap_m * 1000.0, 1)} for r in self.resting]}
+               if self.resting else {}),
         }
 
 
@@ -122,6 +144,14 @@ def _capsule(p0, p1, radius) -> fcl.CollisionObject:
         quat = np.array([w, -z[1], z[0], 0.0])
         quat /= math.sqrt(float(quat @ quat))
     return fcl.CollisionObject(fcl.Capsule(radius, length), fcl.Transform(quat, 0.5 * (p0 + p1)))
+
+
+def _on_segment(q, p0, p1) -> np.ndarray:
+    """The point of the segment p0-p1 nearest q."""
+    d = p1 - p0
+    dd = float(d @ d)
+    t = 0.0 if dd < 1e-18 else min(max(float((q - p0) @ d) / dd, 0.0), 1.0)
+    return p0 + t * d
 
 
 def _palm_box(wrist, hand_rotation, volumes: ArmVolumes) -> tuple[np.ndarray, tuple]:
@@ -292,6 +322,19 @@ class CollisionWorld:
     #: clearance warning near them (an arm rests on the trunk).
     _own: frozenset[str] = frozenset()
 
+    #: Parts with a control on them (an interaction point's part, :meth:`with_controls`):
+    #: an arm over one may move it, so it is never a rest for the arm. None: not known, and
+    #: no part is a rest.
+    _controls: frozenset[str] | None = None
+
+    def with_controls(self, part_ids) -> CollisionWorld:
+        """A view of this world (the same BVHs) that knows which parts have controls on
+        them: an upper arm or forearm may rest on any other part under it (a desk, a palm
+        rest) with no clearance warning, never on a control."""
+        view = copy.copy(self)
+        view._controls = frozenset(part_ids)
+        return view
+
     @property
     def own_parts(self) -> frozenset[str]:
         """The parts that are the person's own body (:meth:`joined`)."""
@@ -324,9 +367,27 @@ class CollisionWorld:
         return self.only(set(self._ids if self._among is None else self._among)
                          - set(part_ids))
 
-    def _capsule_clearance(self, name, p0, p1, radius, exclude, best, hits, contact=()):
+    def _resting_on(self, obj, pid, p0, p1) -> float | None:
+        """The segment's gap to part ``pid`` if it lies on it (the part under it,
+        :data:`RESTING_COS`), else None."""
+        res = fcl.DistanceResult()
+        d = fcl.distance(obj, self._objects[pid], fcl.DistanceRequest(
+            enable_nearest_points=True, gjk_solver_type=fcl.GJKSolverType.GST_INDEP), res)
+        # fcl gives the two nearest points in either order (a shape against a mesh swaps
+        # them): the part's is the one further from the segment's axis.
+        ends = [np.asarray(q, dtype=float) for q in res.nearest_points]
+        axis = [_on_segment(q, p0, p1) for q in ends]
+        far = int(np.linalg.norm(ends[1] - axis[1]) > np.linalg.norm(ends[0] - axis[0]))
+        up = axis[far] - ends[far]  # from the part to the segment's axis
+        n = float(np.linalg.norm(up))
+        return float(d) if n > 1e-9 and up[2] >= RESTING_COS * n else None
+
+    def _capsule_clearance(self, name, p0, p1, radius, exclude, best, hits, contact=(),
+                           resting=None):
         """``contact``: parts the segment may come near without a warning (the control the
-        hand operates): only an intrusion into them counts."""
+        hand operates): only an intrusion into them counts. ``resting``: a list, for an
+        arm segment that may rest on what is under it (:meth:`_resting_on`): such parts are
+        appended to it, not counted in the clearance."""
         lo = np.minimum(p0, p1) - radius
         hi = np.maximum(p0, p1) + radius
         obj = None
@@ -352,6 +413,11 @@ class CollisionWorld:
             if self._collide(obj, pid):
                 d = -1.0
             elif not self._collide(reach, pid):
+                continue
+            elif resting is not None and self._controls is not None and \
+                    pid not in self._controls and (
+                    gap := self._resting_on(obj, pid, p0, p1)) is not None:
+                resting.append(Resting(name, pid, gap))
                 continue
             else:
                 d = self._distance(obj, pid)
@@ -462,15 +528,23 @@ class CollisionWorld:
         # The operated control's own surfaces: an arm through them is a collision, an arm
         # near them is what operating it means (a forearm along the lever it holds, the
         # wrist at the console a button is on), not a clearance warning.
+        # An upper arm or forearm over a desk may rest on it: no warning (only going into it
+        # counts); the hand keeps its clearance to everything but the control.
         contact = (*held_parts(grasped_part), *self._own)
+        resting: list[Resting] = []
         self._capsule_clearance("upper arm", shoulder, elbow, volumes.upper_arm_radius, (),
-                                best, hits, contact)
+                                best, hits, contact, resting)
         self._capsule_clearance("forearm", elbow, wrist, volumes.forearm_radius, (), best, hits,
-                                contact)
+                                contact, resting)
         hand_rotation = np.asarray(hand_rotation, dtype=float)
         centre, size = _palm_box(wrist, hand_rotation, volumes)
         self._box_clearance("hand", centre, hand_rotation, size, contact, best, hits)
-        return Clearance(best[0], best[1], best[2], tuple(hits))
+        near = {}
+        for r in resting:  # each part an arm segment lies on, at its smallest gap
+            if r.gap_m < best[0] and (r.part not in near or r.gap_m < near[r.part].gap_m):
+                near[r.part] = r
+        return Clearance(best[0], best[1], best[2], tuple(hits),
+                         tuple(sorted(near.values(), key=lambda r: r.gap_m)))
 
     def capsules_clearance(self, capsules, exclude=(), far_m: float = 0.02) -> Clearance:
         """Clearance of some capsules ``(name, p0, p1, radius)`` (product frame, metres) to

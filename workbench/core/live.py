@@ -125,6 +125,7 @@ class LiveCell:
         self._floor_z = floor_height(manikins)
         self._names = {p.id: p.name for p in self._layout.parts}
         self._tagged = {p.part for p in self._layout.points if p.part is not None}
+        self._controls = self._layout.control_part_ids  # an arm never rests on these
         self._placement = self._judge_placement()
         # Her own trunk, head and thighs, built once, joined to the product at each update
         # (a join copies no BVH: it sees the dragged part where it is now).
@@ -173,7 +174,8 @@ class LiveCell:
     def _evaluate(self, point: InteractionPoint) -> CellResult:
         m, mi, settings = self._manikin, self._mi, self._settings
         hands, unsolved = [], {}
-        world = None if self._world is None else self._world.joined(self._own)
+        world = None if self._world is None else self._world.joined(
+            self._own).with_controls(self._controls)
         for side in hand_sides(point):
             try:
                 key, targets = candidates(point, m, mi, side, self._arms)

@@ -318,6 +318,15 @@ class Layout:
         return tuple(p.id for p in self._points)
 
     @property
+    def control_part_ids(self) -> frozenset[str]:
+        """The parts a hand operates or holds at some point (``held_parts``): the
+        controls, which an arm may move if it rests on them."""
+        return frozenset(part for p in self._points
+                         for side in (("right", "left") if p.hand in ("both", "either")
+                                      else (p.hand,))
+                         for part in p.held_parts(side))
+
+    @property
     def manikin_ids(self) -> tuple[str, ...]:
         """Ids of :attr:`manikins`, in order."""
         return tuple(m.id for m in self._manikins)

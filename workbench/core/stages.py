@@ -92,6 +92,8 @@ def stage_postures(layout: Layout, point_id: str, manikin_id: str, side: str | N
     arm, sol, target = solve_one(arms[key], targets, settings)
     if world is None and geometry:
         world = CollisionWorld(geometry)
+    if world is not None:  # as the analysis has it: an arm may rest on a desk
+        world = world.with_controls(layout.control_part_ids)
     world = with_own_body(world, m, manikins)  # as the analysis judges her arms
     resolved = None
     if world is not None:
