@@ -504,6 +504,36 @@ def test_the_drawn_fingers_curl_as_the_posture_chose_and_reach_the_knob(monkeypa
             assert gap <= radius + 0.020, (cell["point"], cell["manikin"], gap)
 
 
+def test_a_left_hands_fingers_are_drawn_as_its_posture_curled_them(monkeypatch):
+    """A left hand's frames are the mirror of the engine's (right-arm) ones: its curl was
+    read from them unmirrored, matched a wrong half turn of the grasp and drew the fingers
+    bent back, 50-90 mm off the control (the console's trim lever and stop button, the
+    panel's set-point dial). Drawn with the posture's curl, the fingers come within the
+    control's radius and 30 mm of the grasp point (the sketch's fingers are the middle of
+    the four, 16 mm from the index that presses or pinches), as a right hand's do."""
+    from workbench.core.analysis import analyze
+    from workbench.io.geometry import load_layout_geometry
+    from workbench.io.layout_file import load_layout
+
+    spy = _HandSpy(monkeypatch)
+    lefts = 0
+    for sample, points in (("seated_console", ["lever_trim", "button_3"]),
+                           ("operation_panel", ["dial_setpoint"])):
+        layout = load_layout(Path(__file__).resolve().parents[2] / "layouts"
+                             / f"{sample}.json")
+        results = analyze(layout, load_layout_geometry(layout), points=points).to_dict()
+        with _shown(layout, results) as sv:
+            for cell in results["cells"]:
+                hand = cell["hands"][0]
+                lefts += hand["hand"] == "left"
+                gap = spy.gap(lambda c=cell: sv.show_posture(c["point"], c["manikin"]),
+                              hand["grasp_mm"])
+                radius = getattr(layout.point(cell["point"]).primitive, "radius", 0.0)
+                assert gap <= radius + 0.030, (cell["point"], cell["manikin"], hand["hand"],
+                                               gap)
+    assert lefts >= 5
+
+
 def test_a_dragged_cell_is_drawn_as_its_results_file_draws_it(analysed_layout, monkeypatch):
     """A drag's cell reaches the view typed (metres and radians, not rounded), an analysis
     read back as the results file's millimetres: the arm, the hand and the fingers drawn

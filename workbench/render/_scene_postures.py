@@ -16,7 +16,7 @@ from vtkmodules.vtkRenderingCore import (
 from workbench.core import grasps
 from workbench.core.arm import Arm
 from workbench.core.hand_pose import HandPose
-from workbench.core.kinematics import forward
+from workbench.core.kinematics import forward, mirror_rotation
 from workbench.core.primitives import Box, Cylinder, PushPoint, Rod, Sphere
 from workbench.core.scene import (
     InteractionPoint,
@@ -71,11 +71,16 @@ def _curl_of(hand_frame: np.ndarray, arm: Arm, grasp_axes) -> tuple[np.ndarray, 
     knuckles' axis (the hand's x) by the curl, whichever search chose it (the natural
     posture's freedom, or a collision-free candidate's), and may be the grasp taken the
     other way round (a half turn of the grasp frame: a knob pinched from its other end
-    looks the same to the hand). Axes that are no such turn (foreign or stale results) are
+    looks the same to the hand). A left hand's frames are read as the engine has them, in
+    their right-arm mirror image (``kinematics.mirror_rotation``): its hand-to-grasp turn is
+    the mirror of the engine's. Axes that are no such turn (foreign or stale results) are
     taken as they are, uncurled."""
     axes = np.asarray(grasp_axes, dtype=float)
-    h2g = arm.hand2grasp[:3, :3]
-    turn = hand_frame[:3, :3].T @ axes @ h2g.T
+    h2g = arm.hand2grasp[:3, :3]  # the engine's, in the right arm's frames
+    hand, held = hand_frame[:3, :3], axes
+    if arm.side == "left":
+        hand, held = mirror_rotation(hand), mirror_rotation(held)
+    turn = hand.T @ held @ h2g.T
     for flip in _HALF_TURNS:
         curl = turn @ (h2g @ flip @ h2g.T).T
         if abs(curl[0, 0] - 1.0) <= 1e-3:
