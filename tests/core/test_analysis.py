@@ -439,3 +439,20 @@ def test_a_forearm_over_the_consoles_desk_rests_on_it_but_not_on_a_control():
     collision = next(f for f in selector.findings if f.code == "collision")
     assert collision.severity == "warning" and "Joystick" in collision.reason
     assert not {r.part for r in selector.clearance.resting} & layout.control_part_ids
+
+
+def test_a_lever_nudged_past_its_neighbour_is_taken_so_that_the_stroke_ends_clear():
+    """The console's trim lever, pinched 50 mm from the second throttle's handle and nudged
+    30 mm forward: the hand at rest keeps 5-10 mm from its neighbours, and held so, the
+    nudge ran it into them for every manikin (a problem). A person takes a lever so that
+    its stroke ends clear: the hand taken clear where the push ends, carried back to start,
+    and the finding says so."""
+    layout = load_layout(SAMPLES / "seated_console.json")
+    result = analyze(layout, load_layout_geometry(layout), points=["lever_trim"])
+    for manikin in ("5F", "50M", "95M"):
+        hand = result.cell("lever_trim", manikin).hands[0]
+        task = next(f for f in hand.findings if f.code == "task")
+        assert task.severity != "problem", (manikin, task.reason)
+        assert "hits" not in task.reason
+        assert not hand.motion.collides.any()
+        assert "so that the push ends clear of the product" in task.reason

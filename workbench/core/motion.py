@@ -484,6 +484,27 @@ def turn_starts(arm: Arm, path: TaskPath, start: Solution, world2shoulder: np.nd
         yield start, 0.0
 
 
+def stroke_start(arm: Arm, path: TaskPath, end: Solution, start: Solution,
+                 world2shoulder: np.ndarray, settings: Settings) -> tuple[Solution, float]:
+    """How a person takes a control to push or pull it so that the stroke ends clear: the
+    hand on the control as ``end`` holds it at the path's last step, carried back to step 0
+    (the control translates, so the hand's hold on it is the same), its fingers
+    ``end``'s, the elbow where ``end`` has it or the nearest swivel with more room at the
+    joints (:func:`_swivel_choices`); and how far that grasp is turned from ``start``'s
+    (deg), as :func:`follow`'s ``taken`` has it."""
+    s2w = np.linalg.inv(world2shoulder)
+    hand = world2shoulder @ np.linalg.inv(path.motions[-1]) @ s2w @ _hand_frame(end, arm)
+    own = hand @ arm.hand2grasp
+    (sol,) = solve_many(arm, [Target.from_grasp(own)], adjust=False)
+    q, _, _ = _swivel_choices(arm, own, float(end.swivel_deg), settings)
+    if len(q):
+        sol = solution_at(arm, sol, q[0])
+    sol = _with_fingers(sol, arm, end)
+    turned = float(np.degrees(rotation_angle(sol.grasp[:3, :3][None],
+                                             start.grasp[:3, :3][None])[0]))
+    return sol, turned
+
+
 def _best_swivels(arm: Arm, sols, settings: Settings) -> tuple[list[Solution], list[int]]:
     """Each of ``sols`` with its elbow moved along its swivel family (within
     :data:`_SWIVEL_OFFSETS`) to the nearest posture with the fewest joints near a limit, as a

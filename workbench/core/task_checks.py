@@ -24,7 +24,7 @@ from workbench.core.checks import (
     rula_score,
 )
 from workbench.core.kinematics import forward_many
-from workbench.core.motion import Motion, follow, moved_target, turn_starts
+from workbench.core.motion import Motion, follow, moved_target, stroke_start, turn_starts
 from workbench.core.posture import Solution, Target, solve_many
 from workbench.core.task_path import TaskPath, task_path
 from workbench.core.transforms import MIRROR_X
@@ -91,6 +91,17 @@ def judge_motion(point, manikin, side, arm: Arm, sol: Solution, target: Target, 
                 break
     else:
         best = judged()
+        last = len(path) - 1
+        if moving is not None and best[0].collides[1:].any():
+            # A person takes a control to push or pull it so that the stroke ends clear (a
+            # hand that rests hugging the next lever would run into it): the hand taken
+            # afresh, clear, where the path ends, and carried back to its start.
+            end = take_afresh(moved_target(target, w2s @ path.motions[last] @ s2w),
+                              lambda q: moving.clear(q, last))
+            if end is not None and end.converged and moving.clear(end.q, last):
+                now = judged(stroke_start(arm, path, end, sol, w2s, settings))
+                if now[2] < best[2]:
+                    best = now
     return best[0].with_world(arm, s2w), best[1]
 
 
@@ -232,8 +243,10 @@ def _motion_finding(manikin, side, arm: Arm, motion: Motion, moving: _MovingCont
     }
     # How the hand took the control, where not as the static posture holds it, and how it
     # rolled on its pinch as it turned.
-    wound = (f"; the hand takes it {motion.wound_deg:.0f} deg round from its static grasp "
-             "to start, for the range the turn needs" if not static else "")
+    wound = "" if static else (
+        f"; the hand takes it {motion.wound_deg:.0f} deg round from its static grasp to start, "
+        + ("for the range the turn needs" if path.kind == "turn" else
+           f"so that the {path.kind} ends clear of the product"))
     if motion.rolled_deg >= 0.5:
         wound += f"; the hand rolls up to {motion.rolled_deg:.0f} deg on its pinch as it turns"
     if problems or warnings:
