@@ -83,8 +83,8 @@ def main(steps: int = STEPS) -> str:
                 statuses: dict[str, int] = {}
 
                 def step_live(t, live=live, statuses=statuses):
-                    c = live.update(t)
-                    statuses[c["status"]] = statuses.get(c["status"], 0) + 1
+                    c = live.update(t)  # typed, as the drag keeps it
+                    statuses[c.status] = statuses.get(c.status, 0) + 1
 
                 r_live = _rate(step_live, path)
                 world = CollisionWorld(geometry) if collisions else None
@@ -93,11 +93,12 @@ def main(steps: int = STEPS) -> str:
                     if world is not None:
                         world.move_part(part_id, _translation(t))
                     return analyze(_moved(layout, part_id, t), manikins=m, world=world,
-                                   points=[pid]).to_dict()["cells"][0]
+                                   points=[pid]).cells[0]
 
                 r_analyze = _rate(step_analyze, path)
                 for t in path[::10]:  # exactness, checked outside the timings
-                    assert live.update(t) == step_analyze(t), (pid, mid, t)
+                    assert live.update(t).to_dict() == step_analyze(t).to_dict(), (pid, mid,
+                                                                                   t)
                 if collisions:
                     cache = GeometryCache()
                     cache.geometry(layout)

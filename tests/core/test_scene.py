@@ -311,3 +311,17 @@ def test_huge_directions_normalise_without_overflow():
     """np.linalg.norm of (1e308, 1e308, 0) overflows; the unit vector must not become 0."""
     assert np.allclose(Task("push", direction=(1e308, 1e308, 0)).direction,
                        [2**-0.5, 2**-0.5, 0])
+
+
+def test_the_controls_are_the_parts_a_hand_operates_or_holds():
+    """What an arm may never rest on (``CollisionWorld.with_controls``): every part a point's
+    hand operates, and in a two-handed task the object the other hand holds."""
+    bottle = HandGrasp(Cylinder((0, 0.3, 0.9), (0, 0, 1), 0.04, 0.2), "cylindrical",
+                       part="bottle")
+    layout = Layout(name="rig", parts=[Part(p, p.title(), MeshRef("x.stl"))
+                                       for p in ("desk", "knob", "cap", "bottle")],
+                    points=[InteractionPoint("k", "Knob", knob(), "pad_to_pad", part="knob"),
+                            InteractionPoint("c", "Cap", knob(), "cylindrical", hand="both",
+                                             part="cap", left=bottle),
+                            InteractionPoint("free", "On nothing", knob(), "pad_to_pad")])
+    assert layout.control_part_ids == {"knob", "cap", "bottle"}  # not the desk
