@@ -12,9 +12,9 @@ verdicts per manikin, and prints those not ok with their reasons (``-v``).
     python tests/bench/scan_bar_handle.py --hook -v  # a hook grip, every cell not ok
 
 What it showed on 2026-12-25 (docs/validation.md, "A bar handle on a panel"): with the
-product, the 95M's handle at his own side 400 mm ahead at 1.0-1.1 m is a problem, "the upper
-arm hits the body's chest (42 mm deep); no collision-free posture", where the same cell
-without the product is ok: a false flag of the own-body model, left for an issue.
+product, the 95M's handle at his own side 400 mm ahead at 1.0-1.1 m was a problem, "the
+upper arm hits the body's chest (42 mm deep); no collision-free posture", where the same
+cell without the product is ok (``tests/core/test_own_body.py``).
 """
 
 from __future__ import annotations
@@ -24,35 +24,16 @@ import sys
 from collections import Counter
 from pathlib import Path
 
-import numpy as np
-import trimesh
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
+
+from test_own_body import handle_on_a_panel
 
 from workbench.core.analysis import analyze
-from workbench.core.fitting import fit_primitive
-from workbench.core.scene import InteractionPoint, Layout, MeshRef, Part, default_manikins
+from workbench.core.scene import Layout, MeshRef, Part, default_manikins
 
-HANDLE = Path(__file__).resolve().parents[1] / "data" / "meshes" / "heathkit_handle.stl"
 XS_M = (0.10, 0.25)
 AHEAD_M = (0.40, 0.50)
 HEIGHTS_M = (0.9, 1.0, 1.1, 1.2)
-#: The handle's frame on the panel: its bar along x, its legs (its z) towards the person.
-MOUNT = np.column_stack([(1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0)])
-
-
-def handle_on_a_panel(x_m: float, ahead_m: float, height_m: float, mode: str = "cylindrical"):
-    """The product (panel and handle, metres) and the point on the handle's bar."""
-    mesh = trimesh.load(HANDLE)
-    vertices = (mesh.vertices / 1000.0) @ MOUNT.T + np.array([x_m - 0.049, ahead_m,
-                                                              height_m])
-    bar = np.flatnonzero((vertices[mesh.faces][:, :, 1] < ahead_m - 0.019).all(axis=1))
-    primitive, _ = fit_primitive(vertices, mesh.faces, face_ids=bar)
-    panel = trimesh.creation.box((1.2, 0.05, 1.4))
-    panel.apply_translation([0.0, ahead_m + 0.025, 1.0])
-    parts = {"panel": (panel.vertices, panel.faces), "handle": (vertices, mesh.faces)}
-    point = InteractionPoint("handle", f"x {x_m * 1000:.0f} mm, {ahead_m * 1000:.0f} mm "
-                                       f"ahead, {height_m * 1000:.0f} mm high",
-                             primitive, mode, "right", part="handle")
-    return parts, point
 
 
 def main(argv: list[str]) -> int:

@@ -115,6 +115,7 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
     s2w = manikin.shoulder2world(side)
     shoulder = s2w[:3, 3].copy()
     clearance = resolved = natural = None
+    pressed: tuple = ()  # where no posture is clear of her own body: how the arm presses on it
     if world is not None:
         clearance = world.arm_clearance(shoulder, to_world(s2w, sol.elbow),
                                         to_world(s2w, sol.wrist),
@@ -130,6 +131,10 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
                 sol = solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp,
                                   resolved.choice)
                 clearance = resolved.clearance
+            elif world.own_parts and (alone := _clear_of_the_product(
+                    point, manikin, side, arm, sol, target, world, volumes, settings,
+                    max_checks, names)) is not None:
+                sol, clearance, resolved, natural, pressed = alone
     elbow, wrist = to_world(s2w, sol.elbow), to_world(s2w, sol.wrist)
     grasp = s2w @ sol.grasp
     mirror = MIRROR_X if side == "left" else np.eye(3)
@@ -146,7 +151,8 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
                 *joint_limit_findings(sol.q, arm, settings),
                 upper_arm_finding(sol.elbow, settings), rula_finding(rula, settings)]
     if clearance is not None:
-        findings.append(_collision_finding(clearance, resolved, natural, settings, names))
+        findings.append(_collision_finding(clearance, resolved, natural, settings, names,
+                                           pressed))
         grip = point.grasp(side)
         if grip.grasp_mode in FINGER_MODES:
             findings.append(finger_finding(
@@ -168,6 +174,41 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
                       tuple(findings), natural, motion)
 
 
+def _clear_of_the_product(point, manikin, side, arm: Arm, sol: Solution, target: Target,
+                          world, volumes, settings: Settings, max_checks, names):
+    """Where no posture keeps the arm clear of both the product and the person's own body
+    (her trunk, head and thighs: ``placement.own_body``), the most natural one clear of the
+    product alone: the natural posture if it is, else the search's against the product. Her
+    own body is the person, not the layout: an arm that presses on it (a big man's upper arm
+    on his flank) is not the product's problem, and without a product it is not checked at
+    all. Returns ``(solution, clearance to the product, resolved or None, natural or None,
+    the arm's hits on her body)``, or None where nothing is clear of the product either."""
+    s2w = manikin.shoulder2world(side)
+    product = world.without(world.own_parts)
+
+    def clearance_in(w, s: Solution):
+        return w.arm_clearance(s2w[:3, 3], to_world(s2w, s.elbow), to_world(s2w, s.wrist),
+                               s2w[:3, :3] @ _hand_rotation(arm, s), volumes,
+                               point.held_parts(side))
+
+    clearance, resolved, natural = clearance_in(product, sol), None, None
+    if clearance.collides:
+        resolved = _resolve(point, manikin, side, arm, sol, target, product, volumes,
+                            settings, **({} if max_checks is None
+                                         else {"max_checks": max_checks}), names=names)
+        if not resolved.found:
+            return None
+        natural = Natural(sol, to_world(s2w, sol.elbow), to_world(s2w, sol.wrist),
+                          s2w @ sol.grasp, clearance)
+        sol = solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp, resolved.choice)
+        clearance = resolved.clearance
+    own = world.own_parts
+    pressed = tuple(h for h in clearance_in(world, sol).hits if h.part in own)
+    if any(h.through for h in pressed):
+        return None  # through her trunk: no person does that (an arm across her chest)
+    return sol, clearance, resolved, natural, pressed
+
+
 def _take_afresh(point, manikin, side, arm: Arm, world, volumes, settings: Settings):
     """How the hand takes a control afresh (a re-grasp in a task): as a static posture is
     chosen, the collision-free one where the natural one collides (``clear``: whether a
@@ -184,9 +225,10 @@ def _take_afresh(point, manikin, side, arm: Arm, world, volumes, settings: Setti
 
 
 def _collision_finding(c: Clearance, resolved: Resolved | None, natural: Natural | None,
-                       settings: Settings, names=None) -> Finding:
+                       settings: Settings, names=None, pressed=()) -> Finding:
     """The arm against the product; parts named as the layout names them (``names``),
-    the figures keeping their ids."""
+    the figures keeping their ids. ``pressed``: where no posture keeps the arm clear of the
+    person's own body, how it presses on it (:func:`_clear_of_the_product`): a note."""
     figures = c.to_dict()
     note = ""
     if natural is not None:
@@ -207,6 +249,14 @@ def _collision_finding(c: Clearance, resolved: Resolved | None, natural: Natural
         return Finding("collision", "problem", reason, figures)
     clear_mm = c.min_clearance_m * 1000.0
     note = _resting_words(c, settings, names) + note
+    if pressed:
+        figures["own_body_hits"] = [{"segment": h.segment, "part": h.part,
+                                     "depth_mm": round(h.depth_m * 1000.0, 1)}
+                                    for h in pressed]
+        deepest = max(pressed, key=lambda h: h.depth_m)
+        note = (f"; the {deepest.segment} presses on {part_names([deepest.part], names)} "
+                f"({deepest.depth_m * 1000:.0f} mm beyond what soft tissue gives, as "
+                f"modelled): no posture keeps it clear of the body") + note
     if clear_mm < settings.clearance_warning_mm:
         return Finding("collision", "warning",
                        f"the {c.segment} passes {clear_mm:.0f} mm from "
