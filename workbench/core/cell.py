@@ -131,9 +131,10 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
                 sol = solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp,
                                   resolved.choice)
                 clearance = resolved.clearance
-            elif world.own_parts and (alone := _clear_of_the_product(
-                    point, manikin, side, arm, sol, target, world, volumes, settings,
-                    max_checks, names)) is not None:
+            elif _own_body_in_the_way(world, clearance, resolved) and (
+                    alone := _clear_of_the_product(point, manikin, side, arm, sol, target,
+                                                   world, volumes, settings, max_checks,
+                                                   names)) is not None:
                 sol, clearance, resolved, natural, pressed = alone
     elbow, wrist = to_world(s2w, sol.elbow), to_world(s2w, sol.wrist)
     grasp = s2w @ sol.grasp
@@ -172,6 +173,16 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
             findings.append(finding)
     return HandResult(side, arm, sol, shoulder, elbow, wrist, grasp, rula, clearance, resolved,
                       tuple(findings), natural, motion)
+
+
+def _own_body_in_the_way(world, clearance: Clearance, resolved: Resolved) -> bool:
+    """Whether the person's own body stopped a search that found no clear posture: the
+    natural posture hits nothing else, or some posture checked hit it first. Where only the
+    product stopped every posture checked, a search against the product alone checks the
+    same postures in the same order and stops as this one did: it is not run."""
+    own = world.own_parts
+    return bool(own) and (all(h.part in own for h in clearance.hits)
+                          or any(part in own for _, part, _ in resolved.blocked))
 
 
 def _clear_of_the_product(point, manikin, side, arm: Arm, sol: Solution, target: Target,
