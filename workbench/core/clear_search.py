@@ -111,7 +111,7 @@ class ClearSearch:
                 self.cheapest = min(self.cheapest, float(cand.cost[k]))
                 grade = self._grade(cand.q_deg[k], c)
                 self.clear[k] = (elbows[j], wrists[j], c, grade)
-                if in_order and grade == (False, False):  # with room at the joints and around
+                if in_order and not any(grade):  # with room at the joints and around
                     self.done = True
                     return
 
@@ -148,12 +148,13 @@ class ClearSearch:
             (("upper arm", self.s2w[:3, 3], elbow, v.upper_arm_radius),
              ("forearm", elbow, wrist, v.forearm_radius)), far_m=far_m).min_clearance_m
 
-    def _grade(self, q_deg, c) -> tuple[bool, bool]:
-        """(a joint at its limit, the arm inside the clearance-warning band): False, False
-        is a posture with room."""
-        at_limit = any(f.severity == "problem"
-                       for f in joint_limit_findings(q_deg, self.arm, self.settings))
-        return at_limit, c.min_clearance_m * 1000.0 < self.settings.clearance_warning_mm
+    def _grade(self, q_deg, c) -> tuple[bool, bool, bool]:
+        """(a joint at its limit, the arm inside the clearance-warning band, a joint near its
+        limit): all False is a posture with room."""
+        severities = {f.severity for f in joint_limit_findings(q_deg, self.arm, self.settings)}
+        return ("problem" in severities,
+                c.min_clearance_m * 1000.0 < self.settings.clearance_warning_mm,
+                "warning" in severities)
 
     def refine(self, k: int, budget: int) -> tuple[Candidates, int]:
         """The clear candidate ``k`` moved between the grid's points towards the natural
