@@ -117,20 +117,12 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
     clearance = resolved = natural = None
     pressed: tuple = ()  # where no posture is clear of her own body: how the arm presses on it
     if world is not None:
-        clearance = world.arm_clearance(shoulder, to_world(s2w, sol.elbow),
-                                        to_world(s2w, sol.wrist),
-                                        s2w[:3, :3] @ _hand_rotation(arm, sol), volumes,
-                                        point.held_parts(side))
+        clearance = _arm_clearance(world, point, side, arm, s2w, sol, volumes)
         if clearance.collides:
             resolved = _resolve(point, manikin, side, arm, sol, target, world, volumes,
-                                settings, **({} if max_checks is None
-                                             else {"max_checks": max_checks}), names=names)
+                                settings, max_checks=max_checks, names=names)
             if resolved.found:
-                natural = Natural(sol, to_world(s2w, sol.elbow), to_world(s2w, sol.wrist),
-                                  s2w @ sol.grasp, clearance)
-                sol = solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp,
-                                  resolved.choice)
-                clearance = resolved.clearance
+                sol, clearance, natural = _taken(arm, s2w, sol, clearance, resolved)
             elif _own_body_in_the_way(world, clearance, resolved) and (
                     alone := _clear_of_the_product(point, manikin, side, arm, sol, target,
                                                    world, volumes, settings, max_checks,
@@ -175,6 +167,25 @@ def judge(point, manikin, side, arm, sol: Solution, target: Target, world, volum
                       tuple(findings), natural, motion)
 
 
+def _arm_clearance(world, point, side, arm: Arm, s2w: np.ndarray, sol: Solution,
+                   volumes) -> Clearance:
+    """The clearance of ``sol``'s arm (its shoulder frame; ``s2w`` to the product's) in
+    ``world``, the parts its hand holds being its contact."""
+    return world.arm_clearance(s2w[:3, 3], to_world(s2w, sol.elbow), to_world(s2w, sol.wrist),
+                               s2w[:3, :3] @ _hand_rotation(arm, sol), volumes,
+                               point.held_parts(side))
+
+
+def _taken(arm: Arm, s2w: np.ndarray, sol: Solution, clearance: Clearance,
+           resolved: Resolved) -> tuple[Solution, Clearance, Natural]:
+    """The collision-free posture ``resolved`` found, taken instead of the natural ``sol``:
+    its solution and clearance, and the natural one with what it hits (``Natural``)."""
+    natural = Natural(sol, to_world(s2w, sol.elbow), to_world(s2w, sol.wrist),
+                      s2w @ sol.grasp, clearance)
+    return (solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp, resolved.choice),
+            resolved.clearance, natural)
+
+
 def _own_body_in_the_way(world, clearance: Clearance, resolved: Resolved) -> bool:
     """Whether the person's own body stopped a search that found no clear posture: the
     natural posture hits nothing else, or some posture checked hit it first. Where only the
@@ -196,25 +207,17 @@ def _clear_of_the_product(point, manikin, side, arm: Arm, sol: Solution, target:
     the arm's hits on her body)``, or None where nothing is clear of the product either."""
     s2w = manikin.shoulder2world(side)
     product = world.without(world.own_parts)
-
-    def clearance_in(w, s: Solution):
-        return w.arm_clearance(s2w[:3, 3], to_world(s2w, s.elbow), to_world(s2w, s.wrist),
-                               s2w[:3, :3] @ _hand_rotation(arm, s), volumes,
-                               point.held_parts(side))
-
-    clearance, resolved, natural = clearance_in(product, sol), None, None
+    clearance = _arm_clearance(product, point, side, arm, s2w, sol, volumes)
+    resolved = natural = None
     if clearance.collides:
         resolved = _resolve(point, manikin, side, arm, sol, target, product, volumes,
-                            settings, **({} if max_checks is None
-                                         else {"max_checks": max_checks}), names=names)
+                            settings, max_checks=max_checks, names=names)
         if not resolved.found:
             return None
-        natural = Natural(sol, to_world(s2w, sol.elbow), to_world(s2w, sol.wrist),
-                          s2w @ sol.grasp, clearance)
-        sol = solution_at(arm, sol, resolved.q_deg, resolved.hand2grasp, resolved.choice)
-        clearance = resolved.clearance
+        sol, clearance, natural = _taken(arm, s2w, sol, clearance, resolved)
     own = world.own_parts
-    pressed = tuple(h for h in clearance_in(world, sol).hits if h.part in own)
+    pressed = tuple(h for h in _arm_clearance(world, point, side, arm, s2w, sol, volumes).hits
+                    if h.part in own)
     if any(h.through for h in pressed):
         return None  # through her trunk: no person does that (an arm across her chest)
     return sol, clearance, resolved, natural, pressed
@@ -321,7 +324,8 @@ def _blocked_words(blocked, names=None) -> str:
 
 
 def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, world, volumes,
-             settings: Settings, max_checks: int = MAX_CHECKS, names=None) -> Resolved:
+             settings: Settings, max_checks: int | None = MAX_CHECKS, names=None
+             ) -> Resolved:
     """The most natural collision-free posture: over the elbow swivel and the hand's whole
     freedom (either way round, every side, along a handle, across the cone), every in-limit
     candidate ordered by the naturalness cost (``posture.candidate_postures``), checked
@@ -338,6 +342,7 @@ def _resolve(point, manikin, side, arm: Arm, sol: Solution, target: Target, worl
     designer sees the cause (the handle too near the panel for the fingers) and not only
     the natural posture's hit.
     """
+    max_checks = MAX_CHECKS if max_checks is None else max_checks  # None: the analysis's
     reach = settings.collision_search_max_deg
     cand = candidate_postures(arm, target, sol, max_swivel_deg=reach,
                               step_deg=settings.collision_search_step_deg)

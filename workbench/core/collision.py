@@ -367,9 +367,9 @@ class CollisionWorld:
         return self.only(set(self._ids if self._among is None else self._among)
                          - set(part_ids))
 
-    def _resting_on(self, obj, pid, p0, p1) -> float | None:
-        """The segment's gap to part ``pid`` if it lies on it (the part under it,
-        :data:`RESTING_COS`), else None."""
+    def _gap_over(self, obj, pid, p0, p1) -> tuple[float, bool]:
+        """The segment's distance to part ``pid`` (as :meth:`_distance`) and whether it lies
+        on it, the part under it (:data:`RESTING_COS`): one query for both."""
         res = fcl.DistanceResult()
         d = fcl.distance(obj, self._objects[pid], fcl.DistanceRequest(
             enable_nearest_points=True, gjk_solver_type=fcl.GJKSolverType.GST_INDEP), res)
@@ -380,13 +380,13 @@ class CollisionWorld:
         far = int(np.linalg.norm(ends[1] - axis[1]) > np.linalg.norm(ends[0] - axis[0]))
         up = axis[far] - ends[far]  # from the part to the segment's axis
         n = float(np.linalg.norm(up))
-        return float(d) if n > 1e-9 and up[2] >= RESTING_COS * n else None
+        return float(d), bool(n > 1e-9 and up[2] >= RESTING_COS * n)
 
     def _capsule_clearance(self, name, p0, p1, radius, exclude, best, hits, contact=(),
                            resting=None):
         """``contact``: parts the segment may come near without a warning (the control the
         hand operates): only an intrusion into them counts. ``resting``: a list, for an
-        arm segment that may rest on what is under it (:meth:`_resting_on`): such parts are
+        arm segment that may rest on what is under it (:meth:`_gap_over`): such parts are
         appended to it, not counted in the clearance."""
         lo = np.minimum(p0, p1) - radius
         hi = np.maximum(p0, p1) + radius
@@ -415,10 +415,11 @@ class CollisionWorld:
             elif not self._collide(reach, pid):
                 continue
             elif resting is not None and self._controls is not None and \
-                    pid not in self._controls and (
-                    gap := self._resting_on(obj, pid, p0, p1)) is not None:
-                resting.append(Resting(name, pid, gap))
-                continue
+                    pid not in self._controls:
+                d, under = self._gap_over(obj, pid, p0, p1)
+                if under:
+                    resting.append(Resting(name, pid, d))
+                    continue
             else:
                 d = self._distance(obj, pid)
             if d < 0:  # intersecting: measure the intrusion from the axis

@@ -17,7 +17,7 @@ import numpy as np
 import vtkmodules.vtkRenderingFreeType  # noqa: F401
 from vtkmodules.vtkRenderingCore import vtkTextActor
 
-from workbench.core.hand_pose import HandPose
+from workbench.core.hand_pose import step_poses
 from workbench.core.results import MotionError, motion_captions, step_hands
 from workbench.render import cameras
 from workbench.render.scene_view import SceneView
@@ -69,7 +69,7 @@ def motion_frames(layout, results: dict, point_id: str, manikin_id: str,
     """
     cell = _cell(results, point_id, manikin_id)
     steps = step_hands(cell)
-    poses = [[HandPose.of_dict(h) for h in hands] for hands in steps]
+    poses = step_poses(cell)
     captions = motion_captions(cell, layout.point(point_id).label or point_id)
     width, height = (int(v) for v in size)
     if close_up:
